@@ -1,0 +1,218 @@
+"""The generation driver: check the request, plan every video, fan the jobs out, finalise.
+
+The driver writes the object directories and the store's root attributes, then hands one
+:class:`~datasets.video.VideoJob` per missing video to an executor (anything with the
+``concurrent.futures.Executor`` interface; ``None`` runs them in this process). Only when every
+job has finished is the store marked complete, so an interrupted run leaves a store that the same
+command finishes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Callable, Iterable
+from concurrent.futures import Executor, as_completed
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import zarr
+
+from datasets.config import GeneratorConfig
+from datasets.config_io import to_dict, to_json
+from datasets.partnet_loader import PartNetError, load_partnet
+from datasets.partnet_writer import write_partnet_dir
+from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
+from datasets.splits import split_instances
+from datasets.store import (
+    SCHEMA_VERSION,
+    StoreError,
+    clear_partial,
+    completed_videos,
+    create_store,
+)
+from datasets.video import VideoJob, run_video_job
+
+
+class GenerationError(ValueError):
+    """A generation request that cannot be carried out; the message is one sentence."""
+
+
+def package_version() -> str:
+    try:
+        return version("ppfbench")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def video_id(category: str, instance_id: str, index: int) -> str:
+    return f"{category}-{instance_id}-{index:02d}"
+
+
+def _instance_ids(cfg: GeneratorConfig, category: str) -> list[str]:
+    if cfg.partnet_root is not None:
+        return sorted(cfg.partnet_ids)
+    return [f"{i:04d}" for i in range(N_INSTANCES)]
+
+
+def check_request(cfg: GeneratorConfig, out: Path) -> None:
+    """Everything that can be checked before anything is written.
+
+    Raises:
+        GenerationError: unknown category, bad PartNet-Mobility directory, too many instances
+            asked for, or an output path that cannot be written.
+    """
+    if not cfg.categories:
+        raise GenerationError("no category to generate")
+    if cfg.partnet_root is None:
+        unknown = [c for c in cfg.categories if c not in CATEGORIES]
+        if unknown:
+            raise GenerationError(
+                f"unknown category {unknown[0]!r}; known: {', '.join(CATEGORIES)}"
+            )
+    else:
+        if len(cfg.categories) != 1:
+            raise GenerationError("with --partnet-root give exactly one --category")
+        if not cfg.partnet_ids:
+            raise GenerationError("with --partnet-root give the model ids (--ids)")
+        for model in cfg.partnet_ids:
+            try:
+                load_partnet(Path(cfg.partnet_root) / model, cfg.categories[0])
+            except PartNetError as exc:
+                raise GenerationError(str(exc)) from None
+    for category in cfg.categories:
+        splits = split_instances(category, _instance_ids(cfg, category))
+        for name, plan in (("train", cfg.train), ("test", cfg.test)):
+            if plan.instances > len(splits[name]):
+                raise GenerationError(
+                    f"{category}: {plan.instances} {name} instances asked for, "
+                    f"the split has {len(splits[name])}"
+                )
+            if plan.instances and plan.frames < 2:
+                raise GenerationError("a video needs at least 2 frames")
+    if cfg.renderer not in ("raycast", "sapien"):
+        raise GenerationError(f"unknown renderer {cfg.renderer!r}; known: raycast, sapien")
+    if cfg.renderer == "sapien":
+        from datasets.render.sapien_camera import vulkan_available
+
+        ok, reason = vulkan_available()
+        if not ok:
+            raise GenerationError(f"the sapien renderer needs a Vulkan device: {reason}")
+    parent = out.resolve().parent
+    if not parent.is_dir():
+        raise GenerationError(f"cannot write {out}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
+        raise GenerationError(f"cannot write {out}: permission denied")
+
+
+def plan_jobs(cfg: GeneratorConfig, out: Path, render_threads: int = 0) -> tuple[dict, list[VideoJob]]:
+    """The store's split table and every video job, in a fixed order."""
+    config_json = to_json(cfg)
+    splits, jobs = {}, []
+    for category in cfg.categories:
+        split = split_instances(category, _instance_ids(cfg, category))
+        splits[category] = split
+        for name, plan in (("train", cfg.train), ("test", cfg.test)):
+            for instance in split[name][: plan.instances]:
+                if cfg.partnet_root is None:
+                    object_dir = out / "objects" / category / instance
+                else:
+                    object_dir = Path(cfg.partnet_root).resolve() / instance
+                for index in range(plan.videos_per_instance):
+                    jobs.append(
+                        VideoJob(
+                            store=str(out),
+                            video_id=video_id(category, instance, index),
+                            category=category,
+                            instance_id=instance,
+                            split=name,
+                            object_dir=str(object_dir),
+                            video_index=index,
+                            n_frames=plan.frames,
+                            config_json=config_json,
+                            render_threads=render_threads,
+                        )
+                    )
+    return splits, jobs
+
+
+def _open_for_resume(out: Path, cfg: GeneratorConfig) -> zarr.Group:
+    if not (out / "zarr.json").is_file():
+        raise GenerationError(f"{out} exists and is not a ppfbench store; pass --overwrite to replace it")
+    root = zarr.open_group(str(out), mode="r+", zarr_format=3)
+    attrs = dict(root.attrs)
+    if attrs.get("ppfbench_schema") != SCHEMA_VERSION or "config" not in attrs:
+        raise GenerationError(f"{out} exists and is not a store of this ppfbench; pass --overwrite to replace it")
+    if to_json(attrs["config"]) != to_json(to_dict(cfg)):
+        raise GenerationError(
+            f"{out} exists with a different configuration; pass --overwrite to replace it"
+        )
+    return root
+
+
+def generate(
+    cfg: GeneratorConfig,
+    out: str | os.PathLike,
+    overwrite: bool = False,
+    executor: Executor | None = None,
+    progress: Callable[[Iterable, int], Iterable] | None = None,
+    render_threads: int = 0,
+) -> dict:
+    """Generate (or finish) a store.
+
+    Args:
+        cfg: the configuration.
+        out: the store's path.
+        overwrite: replace an existing store; without it an existing store with the same
+            configuration is resumed and one with another configuration is an error.
+        executor: runs the video jobs; ``None`` runs them here, one after another.
+        progress: wraps the iterator of finished jobs (e.g. a tqdm bar); gets (iterable, total).
+        render_threads: ray casting threads per job (0 = all cores).
+
+    Returns:
+        ``{"planned": n, "written": n, "skipped": n}``.
+
+    Raises:
+        GenerationError: a request that cannot be carried out (nothing is written then).
+    """
+    out = Path(out)
+    check_request(cfg, out)
+    splits, jobs = plan_jobs(cfg, out, render_threads)
+    if out.exists() and overwrite:
+        shutil.rmtree(out)
+    if out.exists():
+        root = _open_for_resume(out, cfg)
+    else:
+        root = create_store(
+            out,
+            {
+                "dataset": cfg.dataset,
+                "config": to_dict(cfg),
+                "seed": cfg.seed,
+                "package_version": package_version(),
+                "splits": splits,
+                "videos_planned": [j.video_id for j in jobs],
+            },
+        )
+    if cfg.partnet_root is None:
+        for job in jobs:
+            if not (Path(job.object_dir) / "mobility.urdf").is_file():
+                write_partnet_dir(make_object(job.category, int(job.instance_id)), job.object_dir)
+    clear_partial(out)
+    done = completed_videos(out)
+    todo = [j for j in jobs if j.video_id not in done]
+    if executor is None:
+        finished: Iterable = (run_video_job(j) for j in todo)
+    else:
+        futures = [executor.submit(run_video_job, j) for j in todo]
+        finished = (f.result() for f in as_completed(futures))
+    if progress is not None:
+        finished = progress(finished, len(todo))
+    for _ in finished:
+        pass
+    root.attrs["complete"] = True
+    return {"planned": len(jobs), "written": len(todo), "skipped": len(jobs) - len(todo)}
+
+
+__all__ = ["GenerationError", "StoreError", "generate", "plan_jobs", "check_request"]

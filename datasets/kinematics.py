@@ -1,0 +1,82 @@
+"""Forward kinematics through SAPIEN's CPU physics system.
+
+SAPIEN cannot load a URDF with ``<visual>`` elements on a machine without a render device (the
+loader creates render materials), and collision meshes would only cost cooking time, so both are
+stripped from a copy of the URDF before it is loaded: the articulation is used for its kinematics
+alone. SAPIEN's poses are float32; they are returned as float64 with the rotation
+re-orthonormalised in float64.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import warnings
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from datasets.partnet_loader import ArticulatedObject
+from datasets.transforms import make_pose, orthonormalise
+
+
+def kinematic_urdf(urdf_path: Path) -> str:
+    """The URDF text with every ``<visual>`` and ``<collision>`` removed."""
+    robot = ET.parse(urdf_path).getroot()
+    for link in robot.findall("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    return ET.tostring(robot, encoding="unicode")
+
+
+class SapienKinematics:
+    """Per-part link poses of an articulated object for a joint state, computed by SAPIEN.
+
+    Args:
+        obj: the object; its ``urdf_path`` is loaded with a fixed root at the identity, so poses
+            are in the object's (root link's) frame.
+    """
+
+    def __init__(self, obj: ArticulatedObject) -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "Failed to find system libvulkan": irrelevant here
+            import sapien
+
+        self._scene = sapien.Scene([sapien.physx.PhysxCpuSystem()])
+        loader = self._scene.create_urdf_loader()
+        loader.fix_root_link = True
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "kinematic.urdf"
+            path.write_text(kinematic_urdf(obj.urdf_path))
+            self._art = loader.load(str(path))
+        if self._art is None:
+            raise ValueError(f"SAPIEN could not load {obj.urdf_path}")
+        links = {link.name: link for link in self._art.get_links()}
+        self._part_links = [links[p.root_link] for p in obj.parts]
+        active = [j.name for j in self._art.get_active_joints()]
+        ours = [j.name for j in obj.joints]
+        if sorted(active) != sorted(ours):
+            raise ValueError(f"SAPIEN's active joints {active} differ from the URDF's {ours}")
+        # our joint order -> SAPIEN's qpos order
+        self._perm = np.array([ours.index(name) for name in active], dtype=np.int64)
+
+    def link_poses(self, qpos: np.ndarray) -> np.ndarray:
+        """Poses of every part's root link for one joint state.
+
+        Args:
+            qpos: (J,) float64, joint states in the object's joint order (radians, metres).
+
+        Returns:
+            (K, 4, 4) float64 ``object_from_link``.
+        """
+        self._art.set_qpos(np.asarray(qpos, dtype=np.float32)[self._perm])
+        out = np.empty((len(self._part_links), 4, 4))
+        for k, link in enumerate(self._part_links):
+            m = link.entity_pose.to_transformation_matrix().astype(np.float64)
+            out[k] = make_pose(orthonormalise(m[:3, :3]), m[:3, 3])
+        return out
+
+    def trajectory_link_poses(self, qpos: np.ndarray) -> np.ndarray:
+        """(T, K, 4, 4) float64 ``object_from_link`` for (T, J) joint states."""
+        return np.stack([self.link_poses(q) for q in qpos])

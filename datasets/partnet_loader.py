@@ -1,0 +1,282 @@
+"""Load a PartNet-Mobility directory into an :class:`ArticulatedObject`.
+
+The same code reads the real dataset and the procedural objects that ``datasets.procedural``
+writes in its format. Links connected by fixed joints are merged into one rigid part; a part's
+mesh is expressed in the frame of its root link (the link of the part nearest the URDF root).
+
+Part order: the URDF root's part first, then the child part of every moving joint in the order
+the joints appear in ``mobility.urdf`` (this is the part order of our tables).
+"""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from datasets.render.base import MeshArrays
+from datasets.transforms import apply, from_urdf_origin, make_pose
+
+MOVING_TYPES = ("revolute", "prismatic")
+
+
+class PartNetError(ValueError):
+    """A PartNet-Mobility directory that cannot be loaded; the message is one sentence."""
+
+
+@dataclass(frozen=True, eq=False)
+class Part:
+    """One rigid part.
+
+    Attributes:
+        name: the part's name (semantic label, made unique).
+        root_link: the URDF link whose frame the mesh is expressed in.
+        links: every URDF link merged into the part.
+        mesh: the part's visual mesh, metres, in ``root_link``'s frame.
+    """
+
+    name: str
+    root_link: str
+    links: tuple[str, ...]
+    mesh: MeshArrays
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """One moving joint between two parts.
+
+    Attributes:
+        name: the URDF joint name.
+        type: ``"revolute"`` or ``"prismatic"`` (``continuous`` is read as revolute in [-pi, pi]).
+        parent, child: part indices.
+        parent_from_joint: (4, 4) float64, the joint frame in the parent part's root-link frame.
+        axis: (3,) float64 unit vector in the joint frame.
+        lower, upper: limits, radians or metres.
+    """
+
+    name: str
+    type: str
+    parent: int
+    child: int
+    parent_from_joint: np.ndarray
+    axis: np.ndarray
+    lower: float
+    upper: float
+
+    @property
+    def rest(self) -> float:
+        """The rest state: zero, or the nearest limit when zero is outside the limits."""
+        return float(np.clip(0.0, self.lower, self.upper))
+
+
+@dataclass(frozen=True, eq=False)
+class ArticulatedObject:
+    """An articulated object read from a PartNet-Mobility directory.
+
+    Attributes:
+        category: lowercase category name.
+        instance_id: the directory's model id (its name, or meta.json's ``anno_id``).
+        source_dir: the directory.
+        urdf_path: its ``mobility.urdf``.
+        parts: the parts, in table order.
+        joints: the moving joints, in URDF order.
+    """
+
+    category: str
+    instance_id: str
+    source_dir: Path
+    urdf_path: Path
+    parts: tuple[Part, ...]
+    joints: tuple[Joint, ...]
+
+    @property
+    def part_names(self) -> list[str]:
+        return [p.name for p in self.parts]
+
+    @property
+    def rest_qpos(self) -> np.ndarray:
+        """(J,) float64, every joint at its rest state."""
+        return np.array([j.rest for j in self.joints], dtype=np.float64)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """(J, 2) float64, lower and upper limit of every joint."""
+        return np.array([[j.lower, j.upper] for j in self.joints], dtype=np.float64)
+
+
+def _floats(text: str | None, default: tuple[float, ...]) -> np.ndarray:
+    if text is None:
+        return np.array(default, dtype=np.float64)
+    return np.array([float(v) for v in text.split()], dtype=np.float64)
+
+
+def _origin(el: ET.Element | None) -> np.ndarray:
+    if el is None:
+        return make_pose()
+    return from_urdf_origin(_floats(el.get("xyz"), (0, 0, 0)), _floats(el.get("rpy"), (0, 0, 0)))
+
+
+def _load_mesh_file(path: Path, scale: np.ndarray) -> MeshArrays:
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many types for unreadable files
+        raise PartNetError(f"cannot read mesh {path}: {exc}") from exc
+    vertices = np.asarray(mesh.vertices, dtype=np.float64) * scale
+    return MeshArrays(vertices, np.asarray(mesh.faces, dtype=np.int32))
+
+
+def _concat(meshes: list[MeshArrays]) -> MeshArrays:
+    vertices, faces, offset = [], [], 0
+    for m in meshes:
+        vertices.append(m.vertices)
+        faces.append(m.faces + offset)
+        offset += len(m.vertices)
+    if not vertices:
+        return MeshArrays(np.zeros((0, 3)), np.zeros((0, 3), np.int32))
+    return MeshArrays(np.concatenate(vertices), np.concatenate(faces).astype(np.int32))
+
+
+def _read_semantics(path: Path) -> dict[str, str]:
+    labels: dict[str, str] = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            fields = line.split()
+            if len(fields) >= 3:
+                labels[fields[0]] = fields[2]
+    return labels
+
+
+def _category_of(directory: Path) -> str | None:
+    meta = directory / "meta.json"
+    if not meta.exists():
+        return None
+    try:
+        return str(json.loads(meta.read_text()).get("model_cat", "")).lower() or None
+    except json.JSONDecodeError as exc:
+        raise PartNetError(f"{meta} is not valid JSON: {exc.msg}") from exc
+
+
+def load_partnet(directory: str | Path, category: str | None = None) -> ArticulatedObject:
+    """Read one PartNet-Mobility model directory.
+
+    Args:
+        directory: holds ``mobility.urdf`` (meshes referenced relative to it), optionally
+            ``semantics.txt`` (part names) and ``meta.json`` (``model_cat``).
+        category: our category name; defaults to meta.json's ``model_cat`` in lowercase.
+
+    Raises:
+        PartNetError: with one sentence saying what is missing or malformed.
+    """
+    directory = Path(directory)
+    urdf_path = directory / "mobility.urdf"
+    if not urdf_path.is_file():
+        raise PartNetError(f"{directory} has no mobility.urdf (not a PartNet-Mobility model)")
+    try:
+        robot = ET.parse(urdf_path).getroot()
+    except ET.ParseError as exc:
+        raise PartNetError(f"{urdf_path} is not valid XML: {exc}") from exc
+    category = (category or _category_of(directory) or "").lower()
+    if not category:
+        raise PartNetError(f"{directory}: no category given and meta.json names none")
+
+    link_names = [el.get("name") for el in robot.findall("link")]
+    joints_el = robot.findall("joint")
+    parent_of: dict[str, tuple[str, ET.Element]] = {}
+    for el in joints_el:
+        child, parent = el.find("child").get("link"), el.find("parent").get("link")
+        if child not in link_names or parent not in link_names:
+            raise PartNetError(f"{urdf_path}: joint {el.get('name')} names an unknown link")
+        parent_of[child] = (parent, el)
+    roots = [n for n in link_names if n not in parent_of]
+    if len(roots) != 1:
+        raise PartNetError(f"{urdf_path}: expected one root link, found {len(roots)}")
+
+    # Walk the tree from the root: every link gets its part root and its pose in that frame.
+    children: dict[str, list[tuple[str, ET.Element]]] = {n: [] for n in link_names}
+    for el in joints_el:
+        children[el.find("parent").get("link")].append((el.find("child").get("link"), el))
+    part_root = {roots[0]: roots[0]}
+    root_from_link = {roots[0]: make_pose()}
+    order = [roots[0]]
+    stack = [roots[0]]
+    while stack:
+        link = stack.pop(0)
+        for child, el in children[link]:
+            jtype = el.get("type")
+            if jtype == "fixed":
+                part_root[child] = part_root[link]
+                root_from_link[child] = root_from_link[link] @ _origin(el.find("origin"))
+            elif jtype in (*MOVING_TYPES, "continuous"):
+                part_root[child] = child
+                root_from_link[child] = make_pose()
+            else:
+                raise PartNetError(f"{urdf_path}: joint type {jtype!r} is not supported")
+            order.append(child)
+            stack.append(child)
+
+    # Parts: the root's part, then each moving joint's child part in URDF joint order.
+    moving = [el for el in joints_el if el.get("type") != "fixed"]
+    part_roots = [roots[0]] + [el.find("child").get("link") for el in moving]
+    labels = _read_semantics(directory / "semantics.txt")
+    names: list[str] = []
+    parts = []
+    for proot in part_roots:
+        members = tuple(n for n in order if part_root[n] == proot)
+        meshes = []
+        for link in members:
+            link_el = robot.find(f"link[@name='{link}']")
+            for visual in link_el.findall("visual"):
+                mesh_el = visual.find("geometry/mesh")
+                if mesh_el is None:
+                    continue
+                scale = _floats(mesh_el.get("scale"), (1, 1, 1))
+                mesh_path = directory / mesh_el.get("filename")
+                if not mesh_path.is_file():
+                    raise PartNetError(f"{urdf_path}: mesh {mesh_el.get('filename')} is missing")
+                m = _load_mesh_file(mesh_path, scale)
+                pose = root_from_link[link] @ _origin(visual.find("origin"))
+                meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
+        mesh = _concat(meshes)
+        if len(mesh.faces) == 0:
+            raise PartNetError(f"{urdf_path}: part rooted at link {proot} has no visual mesh")
+        base = labels.get(proot, proot)
+        name = base if base not in names else f"{base}_{sum(n.startswith(base) for n in names)}"
+        names.append(name)
+        parts.append(Part(name, proot, members, mesh))
+
+    index = {p.root_link: i for i, p in enumerate(parts)}
+    joints = []
+    for el in moving:
+        parent_link, child_link = el.find("parent").get("link"), el.find("child").get("link")
+        jtype = el.get("type")
+        axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else None, (1, 0, 0))
+        if np.linalg.norm(axis) < 1e-12:
+            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has a zero axis")
+        axis = axis / np.linalg.norm(axis)
+        limit = el.find("limit")
+        if jtype == "continuous":
+            jtype, lower, upper = "revolute", -np.pi, np.pi
+        elif limit is None or limit.get("lower") is None or limit.get("upper") is None:
+            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has no limits")
+        else:
+            lower, upper = float(limit.get("lower")), float(limit.get("upper"))
+        if not lower <= upper:
+            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has lower > upper")
+        joints.append(
+            Joint(
+                name=el.get("name"),
+                type=jtype,
+                parent=index[part_root[parent_link]],
+                child=index[child_link],
+                parent_from_joint=root_from_link[parent_link] @ _origin(el.find("origin")),
+                axis=axis,
+                lower=lower,
+                upper=upper,
+            )
+        )
+    instance_id = directory.name
+    return ArticulatedObject(category, instance_id, directory, urdf_path, tuple(parts), tuple(joints))

@@ -1,0 +1,126 @@
+"""The default renderer: open3d's RaycastingScene on the CPU, plus an analytic support plane.
+
+Rays go through pixel centres with z = 1 in the camera frame, so ``t_hit`` is z-depth. Per frame
+the object's meshes are moved into the camera frame and a scene is built (about 0.2 ms for a few
+thousand triangles); only the rays inside the object's projected bounding rectangle are cast
+(casting costs about 80 ns per ray on one core, hit or miss, so casting all 307k pixels would
+dominate the frame). The support (a table top or the floor) is a rectangle in the world plane
+z = 0, intersected analytically with every ray.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import open3d as o3d
+
+from datasets.camera import Intrinsics
+from datasets.render.base import BACKGROUND, MeshArrays, RenderOutput
+from datasets.transforms import apply, invert
+
+
+@dataclass(frozen=True)
+class SupportRect:
+    """A rectangle in the world plane z = 0, centred at the world origin: ``size_x`` x ``size_y`` m."""
+
+    size_x: float
+    size_y: float
+
+
+def pixel_rays(intr: Intrinsics) -> np.ndarray:
+    """(H, W, 6) float32 rays (origin, direction) in the camera frame, direction z = 1."""
+    u, v = np.meshgrid(np.arange(intr.width), np.arange(intr.height))
+    d = np.stack(
+        [(u + 0.5 - intr.cx) / intr.fx, (v + 0.5 - intr.cy) / intr.fy, np.ones(u.shape)], axis=-1
+    )
+    return np.concatenate([np.zeros_like(d), d], axis=-1).astype(np.float32)
+
+
+def _support_depth(
+    rays: np.ndarray, camera_from_world: np.ndarray, support: SupportRect
+) -> np.ndarray:
+    """(H, W) float32 z-depth of the support rectangle per pixel, inf where it is missed."""
+    world_from_camera = invert(camera_from_world)
+    origin = world_from_camera[:3, 3]
+    d_world = rays[..., 3:] @ world_from_camera[:3, :3].T.astype(np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -origin[2] / d_world[..., 2]  # z-depth, since direction z = 1 in the camera frame
+        x = origin[0] + s * d_world[..., 0]
+        y = origin[1] + s * d_world[..., 1]
+    inside = (s > 0) & (np.abs(x) <= support.size_x / 2) & (np.abs(y) <= support.size_y / 2)
+    return np.where(inside, s, np.inf).astype(np.float32)
+
+
+class RaycastRenderer:
+    """Depth and part ids by ray casting.
+
+    Args:
+        part_meshes: K meshes, each in its part's link frame.
+        support: an optional support rectangle in the world plane z = 0; its pixels get part id K.
+        intrinsics: the camera.
+        max_depth: metres; farther hits read as no return (depth 0, background).
+        threads: ray casting threads (0 = open3d's default, all cores).
+    """
+
+    def __init__(
+        self,
+        part_meshes: list[MeshArrays],
+        support: SupportRect | None,
+        intrinsics: Intrinsics,
+        max_depth: float = 6.0,
+        threads: int = 0,
+    ) -> None:
+        self.intrinsics = intrinsics
+        self._meshes = part_meshes
+        self._support = support
+        self._max_depth = max_depth
+        self._threads = threads
+        self._rays = pixel_rays(intrinsics)
+
+    def _object_window(self, verts_cam: np.ndarray) -> tuple[int, int, int, int]:
+        """Pixel rectangle (v0, v1, u0, u1) that holds the projection of camera-frame vertices."""
+        intr = self.intrinsics
+        if np.any(verts_cam[:, 2] <= 1e-6):  # something at or behind the camera: cast all
+            return 0, intr.height, 0, intr.width
+        u = verts_cam[:, 0] / verts_cam[:, 2] * intr.fx + intr.cx
+        v = verts_cam[:, 1] / verts_cam[:, 2] * intr.fy + intr.cy
+        u0, u1 = int(np.clip(np.floor(u.min()) - 1, 0, intr.width)), int(
+            np.clip(np.ceil(u.max()) + 1, 0, intr.width)
+        )
+        v0, v1 = int(np.clip(np.floor(v.min()) - 1, 0, intr.height)), int(
+            np.clip(np.ceil(v.max()) + 1, 0, intr.height)
+        )
+        return v0, v1, u0, u1
+
+    def render(self, camera_from_world: np.ndarray, world_from_links: np.ndarray) -> RenderOutput:
+        """See :class:`datasets.render.base.Renderer`."""
+        intr = self.intrinsics
+        n_parts = len(self._meshes)
+        scene = o3d.t.geometry.RaycastingScene(nthreads=self._threads)
+        all_verts = []
+        for k, mesh in enumerate(self._meshes):
+            verts = apply(camera_from_world @ world_from_links[k], mesh.vertices)
+            all_verts.append(verts)
+            scene.add_triangles(verts.astype(np.float32), mesh.faces.astype(np.uint32))
+        v0, v1, u0, u1 = self._object_window(np.concatenate(all_verts))
+
+        depth = np.full((intr.height, intr.width), np.inf, dtype=np.float32)
+        part_id = np.full((intr.height, intr.width), BACKGROUND, dtype=np.int16)
+        if self._support is not None:
+            depth = _support_depth(self._rays, camera_from_world, self._support)
+            part_id[np.isfinite(depth)] = n_parts
+        if v1 > v0 and u1 > u0:
+            rays = o3d.core.Tensor(np.ascontiguousarray(self._rays[v0:v1, u0:u1]))
+            hits = scene.cast_rays(rays, nthreads=self._threads)
+            t_hit = hits["t_hit"].numpy()
+            # Geometry ids were added in part order, so an id is a part id.
+            ids = hits["geometry_ids"].numpy().view(np.int32).astype(np.int16)
+            window_depth, window_id = depth[v0:v1, u0:u1], part_id[v0:v1, u0:u1]
+            nearer = t_hit < window_depth  # a miss is inf and never nearer
+            window_depth[nearer] = t_hit[nearer]
+            window_id[nearer] = ids[nearer]
+        far = depth > self._max_depth  # inf where nothing is hit, so misses land here too
+        part_id[far] = BACKGROUND
+        depth[far] = 0.0
+        return RenderOutput(depth=depth, part_id=part_id)

@@ -1,0 +1,249 @@
+"""The Zarr (format 3) store: schema, atomic per-video writes, and a validating reader.
+
+Layout::
+
+    STORE/zarr.json                   root attributes: schema version, dataset, configuration,
+                                      seed, package version, instance splits, planned videos
+    STORE/videos/<video_id>/          one group per complete video (attributes: the object's
+        obs/points     (T, N, 3) f4   kinematic description, camera, split, ...)
+        obs/depth      (T, H, W) u2   depth in units of ``depth_unit_m`` (0 = no return)
+        obs/mask       (T, H, W) b1   the object's instance mask
+        obs/timestamps (T,)      f8   seconds
+        gt/part_labels    (T, N)       u1  part index of every point
+        gt/part_id_image  (T, H, W)    i1  part index per pixel, -1 background, K the support
+        gt/poses          (T, K, 4, 4) f8  camera_from_part (PROTOCOL.md part frames)
+        gt/extents        (T, K, 3)    f8  metres
+        gt/joint_states   (T, J)       f8  radians or metres
+        gt/camera_poses   (T, 4, 4)    f8  world_from_camera
+        gt/object_pose    (4, 4)       f8  world_from_object
+    STORE/partial/<video_id>/         a video being written; renamed into videos/ when complete
+    STORE/objects/<category>/<id>/    the PartNet-Mobility directories the videos were made from
+
+Observation arrays (``obs``) and ground truth (``gt``) are separate groups, so a harness can hand
+out the first without ever opening the second.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import zarr
+
+SCHEMA_VERSION = 1
+DEPTH_UNIT_M = 1e-4
+"""Stored depth is uint16 in tenths of a millimetre: 0.05 mm rounding, 6.5535 m range."""
+
+# name -> (dtype, shape in terms of T, N, H, W, K, J)
+OBS_ARRAYS = {
+    "points": ("float32", ("T", "N", 3)),
+    "depth": ("uint16", ("T", "H", "W")),
+    "mask": ("bool", ("T", "H", "W")),
+    "timestamps": ("float64", ("T",)),
+}
+GT_ARRAYS = {
+    "part_labels": ("uint8", ("T", "N")),
+    "part_id_image": ("int8", ("T", "H", "W")),
+    "poses": ("float64", ("T", "K", 4, 4)),
+    "extents": ("float64", ("T", "K", 3)),
+    "joint_states": ("float64", ("T", "J")),
+    "camera_poses": ("float64", ("T", 4, 4)),
+    "object_pose": ("float64", (4, 4)),
+}
+VIDEO_ATTRS = ("video_id", "category", "instance_id", "split", "n_frames", "n_points", "parts",
+               "joints", "intrinsics", "fps", "depth_unit_m")
+
+
+class StoreError(ValueError):
+    """A store that cannot be used; the message is one sentence."""
+
+
+def _chunks(name: str, shape: tuple[int, ...]) -> tuple[int, ...]:
+    if len(shape) == 3 and name in ("depth", "mask", "part_id_image"):
+        return (1, *shape[1:])  # one image per chunk
+    if name in ("points", "part_labels"):
+        return (min(shape[0], 10), *shape[1:])
+    return shape
+
+
+def create_store(path: Path, root_attrs: dict) -> zarr.Group:
+    """Create a new, empty store at ``path`` (which must not exist)."""
+    root = zarr.open_group(str(path), mode="w-", zarr_format=3)
+    root.create_group("videos")
+    root.create_group("partial")
+    root.attrs.update({"ppfbench_schema": SCHEMA_VERSION, "complete": False, **root_attrs})
+    return root
+
+
+def clear_partial(path: Path) -> None:
+    """Remove every half-written video (left by an interrupted run)."""
+    partial = Path(path) / "partial"
+    for child in partial.iterdir() if partial.is_dir() else []:
+        if child.is_dir():
+            shutil.rmtree(child)
+
+
+def write_video(path: Path, video_id: str, attrs: dict, obs: dict, gt: dict) -> None:
+    """Write one video under ``partial/`` and rename it into ``videos/`` when complete.
+
+    Args:
+        path: the store.
+        video_id: the group name.
+        attrs: the video's attributes (JSON-serialisable).
+        obs, gt: arrays by name, as in :data:`OBS_ARRAYS` and :data:`GT_ARRAYS`.
+    """
+    partial = Path(path) / "partial" / video_id
+    if partial.exists():
+        shutil.rmtree(partial)
+    group = zarr.open_group(str(partial), mode="w", zarr_format=3)
+    for sub, arrays, spec in (("obs", obs, OBS_ARRAYS), ("gt", gt, GT_ARRAYS)):
+        g = group.create_group(sub)
+        for name, (dtype, _) in spec.items():
+            data = np.asarray(arrays[name], dtype=dtype)
+            arr = g.create_array(
+                name, shape=data.shape, chunks=_chunks(name, data.shape), dtype=dtype,
+                fill_value=0,
+            )
+            arr[...] = data
+    group.attrs.update(attrs)
+    final = Path(path) / "videos" / video_id
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(partial, final)
+
+
+def completed_videos(path: Path) -> set[str]:
+    """Names of the complete video groups of a store (a directory listing, no validation)."""
+    videos = Path(path) / "videos"
+    return {p.name for p in videos.iterdir() if (p / "zarr.json").is_file()} if videos.is_dir() else set()
+
+
+@dataclass(frozen=True)
+class VideoInfo:
+    """What the store says about one video (its group attributes)."""
+
+    attrs: dict
+
+    @property
+    def video_id(self) -> str:
+        return self.attrs["video_id"]
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.attrs["n_frames"])
+
+    @property
+    def parts(self) -> list[str]:
+        return list(self.attrs["parts"])
+
+
+class Store:
+    """A validated store, opened read-only. Use :func:`open_store`."""
+
+    def __init__(self, path: Path, root: zarr.Group) -> None:
+        self.path = path
+        self._root = root
+        self.attrs = dict(root.attrs)
+
+    @property
+    def video_ids(self) -> list[str]:
+        """All videos in planning order."""
+        return list(self.attrs["videos_planned"])
+
+    def videos_by_id(self, video_ids: list[str]) -> list[VideoInfo]:
+        """The attributes of the given videos."""
+        return [VideoInfo(dict(self._root[f"videos/{vid}"].attrs)) for vid in video_ids]
+
+    def videos(self, split: str | None = None, category: str | None = None) -> list[VideoInfo]:
+        """The videos of a split and/or category, in planning order."""
+        return [
+            info
+            for info in self.videos_by_id(self.video_ids)
+            if split in (None, info.attrs["split"]) and category in (None, info.attrs["category"])
+        ]
+
+    def observations(self, video_id: str) -> zarr.Group:
+        """The observation arrays of a video (``points``, ``depth``, ``mask``, ``timestamps``)."""
+        return self._root[f"videos/{video_id}/obs"]
+
+    def ground_truth(self, video_id: str) -> zarr.Group:
+        """The ground-truth arrays of a video: for scoring and training, never for a tracker."""
+        return self._root[f"videos/{video_id}/gt"]
+
+    def depth_m(self, video_id: str, frame: int) -> np.ndarray:
+        """(H, W) float32 depth of one frame in metres (0 = no return)."""
+        raw = self.observations(video_id)["depth"][frame]
+        unit = self._root[f"videos/{video_id}"].attrs["depth_unit_m"]
+        return raw.astype(np.float32) * np.float32(unit)
+
+
+def _expected_shape(shape_spec: tuple, dims: dict) -> tuple[int, ...]:
+    return tuple(dims[d] if isinstance(d, str) else d for d in shape_spec)
+
+
+def _validate_video(root: zarr.Group, vid: str) -> None:
+    if f"videos/{vid}" not in root:
+        raise StoreError(f"video {vid} is planned but missing (run the generate command again to finish the store)")
+    group = root[f"videos/{vid}"]
+    attrs = dict(group.attrs)
+    missing = [a for a in VIDEO_ATTRS if a not in attrs]
+    if missing:
+        raise StoreError(f"video {vid} lacks the attributes {', '.join(missing)}")
+    intr = attrs["intrinsics"]
+    dims = {"T": attrs["n_frames"], "N": attrs["n_points"], "H": intr["height"], "W": intr["width"],
+            "K": len(attrs["parts"]), "J": len(attrs["joints"])}
+    for sub, spec in (("obs", OBS_ARRAYS), ("gt", GT_ARRAYS)):
+        for name, (dtype, shape_spec) in spec.items():
+            key = f"{sub}/{name}"
+            if key not in group:
+                raise StoreError(f"video {vid} has no array {key}")
+            arr = group[key]
+            want = _expected_shape(shape_spec, dims)
+            if tuple(arr.shape) != want or np.dtype(arr.dtype) != np.dtype(dtype):
+                raise StoreError(
+                    f"video {vid} array {key} is {arr.dtype}{list(arr.shape)}, expected {dtype}{list(want)}"
+                )
+
+
+def open_store(path: str | os.PathLike, require_complete: bool = True) -> Store:
+    """Open and validate a store.
+
+    Checks the schema version, the root attributes, and for every planned video its group, its
+    attributes and the shape and dtype of every array.
+
+    Raises:
+        StoreError: with one sentence saying what is wrong.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise StoreError(f"{path} does not exist")
+    if not (path / "zarr.json").is_file():
+        raise StoreError(f"{path} is not a Zarr store (it has no zarr.json)")
+    try:
+        root = zarr.open_group(str(path), mode="r", zarr_format=3)
+    except Exception as exc:  # zarr raises several types for a damaged store
+        raise StoreError(f"{path} cannot be opened as a Zarr group: {exc}") from exc
+    attrs = dict(root.attrs)
+    version = attrs.get("ppfbench_schema")
+    if version is None:
+        raise StoreError(f"{path} is a Zarr store but not a ppfbench store (no ppfbench_schema attribute)")
+    if version != SCHEMA_VERSION:
+        raise StoreError(f"{path} has schema version {version}; this ppfbench reads version {SCHEMA_VERSION}")
+    for key in ("dataset", "config", "seed", "splits", "videos_planned", "package_version"):
+        if key not in attrs:
+            raise StoreError(f"{path} lacks the root attribute {key!r}")
+    if require_complete and not attrs.get("complete"):
+        done = len(completed_videos(path))
+        raise StoreError(
+            f"{path} is incomplete ({done} of {len(attrs['videos_planned'])} videos written); "
+            "run the same generate command again to finish it"
+        )
+    try:
+        for vid in attrs["videos_planned"]:
+            _validate_video(root, vid)
+    except StoreError as exc:
+        raise StoreError(f"{path}: {exc}") from None
+    return Store(path, root)

@@ -1,0 +1,176 @@
+"""Make one video: trajectories, kinematics, rendering and sampling, written as one store group."""
+
+from __future__ import annotations
+
+import json
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datasets.config import GeneratorConfig
+from datasets.config_io import from_dict
+from datasets.kinematics import SapienKinematics
+from datasets.part_frames import compute_part_frames
+from datasets.partnet_loader import ArticulatedObject, load_partnet
+from datasets.render.raycast import RaycastRenderer, SupportRect
+from datasets.sampling import sample_object_points
+from datasets.store import DEPTH_UNIT_M, write_video
+from datasets.trajectory import camera_trajectory, joint_trajectory, object_placement
+from datasets.transforms import invert
+
+
+@dataclass(frozen=True)
+class VideoJob:
+    """One video to make; small and picklable, so any executor can run it.
+
+    Attributes:
+        store: the store's path.
+        video_id: the group name.
+        category, instance_id, split: what the video shows.
+        object_dir: the object's PartNet-Mobility directory.
+        video_index: index of the video among the instance's videos (seeds it).
+        n_frames: frames.
+        config_json: the generator's configuration, canonical JSON.
+        render_threads: ray casting threads (0 = all cores); does not change the result.
+    """
+
+    store: str
+    video_id: str
+    category: str
+    instance_id: str
+    split: str
+    object_dir: str
+    video_index: int
+    n_frames: int
+    config_json: str
+    render_threads: int = 0
+
+
+def video_rng(seed: int, category: str, instance_id: str, video_index: int) -> np.random.Generator:
+    """The generator of one video, seeded by (store seed, category, instance, video)."""
+    key = [seed, zlib.crc32(category.encode()), zlib.crc32(instance_id.encode()), video_index]
+    return np.random.default_rng(np.random.SeedSequence(key))
+
+
+def _world_vertices_extremes(
+    obj: ArticulatedObject, world_from_links: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max (3,) of every part vertex over all frames, world frame."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for k, part in enumerate(obj.parts):
+        v = part.mesh.vertices
+        world = np.einsum("tij,vj->tvi", world_from_links[:, k, :3, :3], v)
+        world += world_from_links[:, k, None, :3, 3]
+        lo = np.minimum(lo, world.min(axis=(0, 1)))
+        hi = np.maximum(hi, world.max(axis=(0, 1)))
+    return lo, hi
+
+
+def kinematic_description(obj: ArticulatedObject, axis_direction, axis_point) -> list[dict]:
+    """The joints as stored in a video's attributes (axes in the parent part's frame)."""
+    return [
+        {
+            "name": j.name,
+            "type": j.type,
+            "parent": j.parent,
+            "child": j.child,
+            "axis_direction": [float(x) for x in axis_direction[i]],
+            "axis_point": [float(x) for x in axis_point[i]],
+            "lower": j.lower,
+            "upper": j.upper,
+        }
+        for i, j in enumerate(obj.joints)
+    ]
+
+
+def run_video_job(job: VideoJob) -> str:
+    """Make and write one video; returns its id. Deterministic in the job."""
+    cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
+    obj = load_partnet(job.object_dir, job.category)
+    kin = SapienKinematics(obj)
+    rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index)
+    T, K, intr = job.n_frames, len(obj.parts), cfg.intrinsics
+
+    qpos = joint_trajectory(obj.limits, T, cfg.trajectory, rng)
+    object_from_links = kin.trajectory_link_poses(qpos)
+    frames = compute_part_frames(obj, kin.link_poses(obj.rest_qpos))
+    world_from_object = object_placement(cfg.trajectory, rng)
+    lo, _ = _world_vertices_extremes(obj, world_from_object @ object_from_links)
+    world_from_object[2, 3] -= lo[2]  # stand on the support over the whole video
+    world_from_links = world_from_object @ object_from_links
+    lo, hi = _world_vertices_extremes(obj, world_from_links)
+    centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
+    half_fov = min(np.arctan(intr.width / 2 / intr.fx), np.arctan(intr.height / 2 / intr.fy))
+    world_from_camera = camera_trajectory(
+        world_from_object, centre, radius, half_fov, T, cfg.trajectory, rng
+    )
+    side = max(cfg.support_min_size, 6 * radius)
+    renderer = _make_renderer(cfg, obj, SupportRect(side, side), job.render_threads)
+
+    points = np.empty((T, cfg.n_points, 3), np.float32)
+    labels = np.empty((T, cfg.n_points), np.uint8)
+    depth = np.empty((T, intr.height, intr.width), np.uint16)
+    part_image = np.empty((T, intr.height, intr.width), np.int8)
+    poses = np.empty((T, K, 4, 4))
+    for t in range(T):
+        camera_from_world = invert(world_from_camera[t])
+        out = renderer.render(camera_from_world, world_from_links[t])
+        try:
+            points[t], labels[t] = sample_object_points(
+                out.depth, out.part_id, K, cfg.n_points, intr, rng
+            )
+        except ValueError as exc:
+            raise RuntimeError(f"video {job.video_id} frame {t}: {exc}") from exc
+        depth[t] = np.round(out.depth / DEPTH_UNIT_M).astype(np.uint16)
+        part_image[t] = out.part_id
+        poses[t] = camera_from_world @ world_from_links[t] @ frames.link_from_part
+
+    attrs = {
+        "video_id": job.video_id,
+        "category": job.category,
+        "instance_id": job.instance_id,
+        "split": job.split,
+        "video_index": job.video_index,
+        "n_frames": T,
+        "n_points": cfg.n_points,
+        "fps": cfg.fps,
+        "parts": obj.part_names,
+        "joints": kinematic_description(obj, frames.axis_direction, frames.axis_point),
+        "intrinsics": intr.to_dict(),
+        "depth_unit_m": DEPTH_UNIT_M,
+        "renderer": cfg.renderer,
+        "support": {"type": "rectangle", "size_m": [side, side], "plane": "world z = 0"},
+        "object_dir": str(Path(job.object_dir).relative_to(job.store))
+        if Path(job.object_dir).is_relative_to(job.store)
+        else str(job.object_dir),
+    }
+    obs = {
+        "points": points,
+        "depth": depth,
+        "mask": (part_image >= 0) & (part_image < K),
+        "timestamps": np.arange(T) / cfg.fps,
+    }
+    gt = {
+        "part_labels": labels,
+        "part_id_image": part_image,
+        "poses": poses,
+        "extents": np.broadcast_to(frames.extents, (T, K, 3)),
+        "joint_states": qpos,
+        "camera_poses": world_from_camera,
+        "object_pose": world_from_object,
+    }
+    write_video(Path(job.store), job.video_id, attrs, obs, gt)
+    return job.video_id
+
+
+def _make_renderer(cfg: GeneratorConfig, obj: ArticulatedObject, support: SupportRect, threads: int):
+    meshes = [p.mesh for p in obj.parts]
+    if cfg.renderer == "raycast":
+        return RaycastRenderer(meshes, support, cfg.intrinsics, threads=threads)
+    if cfg.renderer == "sapien":
+        from datasets.render.sapien_camera import SapienRenderer
+
+        return SapienRenderer(meshes, support, cfg.intrinsics)
+    raise ValueError(f"unknown renderer {cfg.renderer!r}; known: raycast, sapien")

@@ -1,0 +1,1 @@
+"""ppf_tracker."""

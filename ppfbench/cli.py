@@ -1,0 +1,148 @@
+"""The ``ppfbench`` command line: a thin layer over the packages.
+
+Every user mistake (a bad path, an unknown name, an invalid store) ends in one sentence on stderr
+and exit status 2; nothing is written before the request has been checked.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+warnings.filterwarnings("ignore", message="Failed to find system libvulkan")
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="ppfbench: a benchmark for category-level articulated object pose tracking.",
+)
+generate_app = typer.Typer(no_args_is_help=True, help="Generate a dataset as a Zarr store.")
+app.add_typer(generate_app, name="generate")
+
+
+def fail(message: str, code: int = 2) -> None:
+    """Print one sentence and exit non-zero."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _progress(desc: str):
+    from tqdm import tqdm
+
+    def wrap(iterable, total):
+        return tqdm(iterable, total=total, desc=desc, unit="video", dynamic_ncols=True)
+
+    return wrap
+
+
+@generate_app.command("pm-videos")
+def generate_pm_videos(
+    out: Annotated[Path, typer.Option(help="The store to write (a directory, e.g. pm.zarr).")],
+    profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
+    seed: Annotated[int, typer.Option(help="Store seed.")] = 0,
+    categories: Annotated[
+        str | None, typer.Option(help="Comma-separated categories (default: all five).")
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing store.")] = False,
+    renderer: Annotated[str, typer.Option(help="raycast (default) or sapien (needs Vulkan).")] = "raycast",
+    partnet_root: Annotated[
+        Path | None, typer.Option(help="Use real PartNet-Mobility models from this directory.")
+    ] = None,
+    category: Annotated[str | None, typer.Option(help="Category of the --partnet-root models.")] = None,
+    ids: Annotated[str | None, typer.Option(help="Comma-separated model ids under --partnet-root.")] = None,
+) -> None:
+    """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
+    from datasets.config import profile_config
+    from datasets.generate import GenerationError, generate
+    from ppfbench.executors import local_executor
+
+    overrides: dict = {"seed": seed, "renderer": renderer}
+    if categories:
+        overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
+    if partnet_root is not None:
+        if category is None:
+            fail("with --partnet-root give --category")
+        overrides["partnet_root"] = str(partnet_root.resolve())
+        overrides["categories"] = (category.lower(),)
+        overrides["partnet_ids"] = tuple(i.strip() for i in (ids or "").split(",") if i.strip())
+    try:
+        cfg = profile_config(profile, **overrides)
+        executor = local_executor(workers)
+    except ValueError as exc:
+        fail(str(exc))
+    try:
+        result = generate(
+            cfg,
+            out,
+            overwrite=overwrite,
+            executor=executor,
+            progress=_progress(f"pm-videos {profile}"),
+            render_threads=1 if executor is not None else 0,
+        )
+    except GenerationError as exc:
+        fail(str(exc))
+    finally:
+        if executor is not None:
+            executor.shutdown(cancel_futures=True)
+    typer.echo(
+        f"{out}: {result['written']} videos written, {result['skipped']} already there, "
+        f"{result['planned']} planned"
+    )
+
+
+@app.command()
+def validate(store: Annotated[Path, typer.Argument(help="The store to check.")]) -> None:
+    """Check a store's schema version, groups, shapes and dtypes; exit 0 if valid, 2 if not."""
+    from datasets.store import StoreError, open_store
+
+    try:
+        s = open_store(store)
+    except StoreError as exc:
+        fail(str(exc))
+    typer.echo(f"{store}: valid ppfbench store (schema {s.attrs['ppfbench_schema']}, {len(s.video_ids)} videos)")
+
+
+@app.command()
+def info(store: Annotated[Path, typer.Argument(help="The store to summarise.")]) -> None:
+    """Summarise a store: categories, instances, videos, frames, parts, splits, size on disk."""
+    from datasets.store import StoreError, open_store
+    from datasets.store_info import summarise
+
+    try:
+        s = open_store(store, require_complete=False)
+    except StoreError as exc:
+        fail(str(exc))
+    typer.echo(summarise(s))
+
+
+@app.command()
+def bench(
+    out: Annotated[Path, typer.Option(help="Where to write the JSON figures.")] = Path(
+        "leaderboards/bench"
+    ),
+    frames: Annotated[int, typer.Option(help="Frames per benchmark video.")] = 60,
+    workers: Annotated[int, typer.Option(help="Worker processes for the throughput run.")] = 2,
+) -> None:
+    """Measure generation throughput (frames per second per category) on this machine."""
+    from ppfbench.bench import run_bench
+
+    run_bench(out, frames=frames, workers=workers)
+
+
+def main() -> None:
+    """Console entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted; run the same command again to resume", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
