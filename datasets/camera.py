@@ -55,7 +55,9 @@ def backproject(depth: np.ndarray, pixels_vu: np.ndarray, intr: Intrinsics) -> n
     return np.stack([x, y, z], axis=1).astype(np.float32)
 
 
-def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+def look_at(
+    eye: np.ndarray, target: np.ndarray, up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+) -> np.ndarray:
     """World-from-camera pose of a camera at ``eye`` looking at ``target``.
 
     Args:
@@ -67,7 +69,7 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0,
     """
     z = np.asarray(target, float) - np.asarray(eye, float)
     z /= np.linalg.norm(z)
-    x = np.cross(z, up)
+    x = np.cross(z, np.asarray(up, float))
     if np.linalg.norm(x) < 1e-9:
         raise ValueError("look_at: the viewing direction is parallel to up")
     x /= np.linalg.norm(x)

@@ -45,7 +45,9 @@ def from_dict(cls: type[T], data: dict) -> T:
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = set(data) - names
     if unknown:
-        raise ValueError(f"unknown configuration keys for {cls.__name__}: {', '.join(sorted(unknown))}")
+        raise ValueError(
+            f"unknown configuration keys for {cls.__name__}: {', '.join(sorted(unknown))}"
+        )
     return cls(**{k: _convert(hints[k], v) for k, v in data.items()})
 
 

@@ -9,7 +9,6 @@ command finishes.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from collections.abc import Callable, Iterable
@@ -106,7 +105,9 @@ def check_request(cfg: GeneratorConfig, out: Path) -> None:
         raise GenerationError(f"cannot write {out}: permission denied")
 
 
-def plan_jobs(cfg: GeneratorConfig, out: Path, render_threads: int = 0) -> tuple[dict, list[VideoJob]]:
+def plan_jobs(
+    cfg: GeneratorConfig, out: Path, render_threads: int = 0
+) -> tuple[dict, list[VideoJob]]:
     """The store's split table and every video job, in a fixed order."""
     config_json = to_json(cfg)
     splits, jobs = {}, []
@@ -139,11 +140,15 @@ def plan_jobs(cfg: GeneratorConfig, out: Path, render_threads: int = 0) -> tuple
 
 def _open_for_resume(out: Path, cfg: GeneratorConfig) -> zarr.Group:
     if not (out / "zarr.json").is_file():
-        raise GenerationError(f"{out} exists and is not a ppfbench store; pass --overwrite to replace it")
+        raise GenerationError(
+            f"{out} exists and is not a ppfbench store; pass --overwrite to replace it"
+        )
     root = zarr.open_group(str(out), mode="r+", zarr_format=3)
     attrs = dict(root.attrs)
     if attrs.get("ppfbench_schema") != SCHEMA_VERSION or "config" not in attrs:
-        raise GenerationError(f"{out} exists and is not a store of this ppfbench; pass --overwrite to replace it")
+        raise GenerationError(
+            f"{out} exists and is not a store of this ppfbench; pass --overwrite to replace it"
+        )
     if to_json(attrs["config"]) != to_json(to_dict(cfg)):
         raise GenerationError(
             f"{out} exists with a different configuration; pass --overwrite to replace it"

@@ -160,6 +160,34 @@ def _category_of(directory: Path) -> str | None:
         raise PartNetError(f"{meta} is not valid JSON: {exc.msg}") from exc
 
 
+def _part_mesh(
+    robot: ET.Element,
+    directory: Path,
+    urdf_path: Path,
+    members: tuple[str, ...],
+    root_from_link: dict[str, np.ndarray],
+) -> MeshArrays:
+    """The visual meshes of a part's links, in the part's root-link frame."""
+    meshes = []
+    for link in members:
+        link_el = robot.find(f"link[@name='{link}']")
+        for visual in link_el.findall("visual"):
+            mesh_el = visual.find("geometry/mesh")
+            if mesh_el is None:
+                continue
+            scale = _floats(mesh_el.get("scale"), (1, 1, 1))
+            mesh_path = directory / mesh_el.get("filename")
+            if not mesh_path.is_file():
+                raise PartNetError(f"{urdf_path}: mesh {mesh_el.get('filename')} is missing")
+            m = _load_mesh_file(mesh_path, scale)
+            pose = root_from_link[link] @ _origin(visual.find("origin"))
+            meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
+    mesh = _concat(meshes)
+    if len(mesh.faces) == 0:
+        raise PartNetError(f"{urdf_path}: the part rooted at link {members[0]} has no visual mesh")
+    return mesh
+
+
 def load_partnet(directory: str | Path, category: str | None = None) -> ArticulatedObject:
     """Read one PartNet-Mobility model directory.
 
@@ -222,38 +250,35 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
     moving = [el for el in joints_el if el.get("type") != "fixed"]
     part_roots = [roots[0]] + [el.find("child").get("link") for el in moving]
     labels = _read_semantics(directory / "semantics.txt")
-    names: list[str] = []
     parts = []
     for proot in part_roots:
         members = tuple(n for n in order if part_root[n] == proot)
-        meshes = []
-        for link in members:
-            link_el = robot.find(f"link[@name='{link}']")
-            for visual in link_el.findall("visual"):
-                mesh_el = visual.find("geometry/mesh")
-                if mesh_el is None:
-                    continue
-                scale = _floats(mesh_el.get("scale"), (1, 1, 1))
-                mesh_path = directory / mesh_el.get("filename")
-                if not mesh_path.is_file():
-                    raise PartNetError(f"{urdf_path}: mesh {mesh_el.get('filename')} is missing")
-                m = _load_mesh_file(mesh_path, scale)
-                pose = root_from_link[link] @ _origin(visual.find("origin"))
-                meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
-        mesh = _concat(meshes)
-        if len(mesh.faces) == 0:
-            raise PartNetError(f"{urdf_path}: part rooted at link {proot} has no visual mesh")
-        base = labels.get(proot, proot)
-        name = base if base not in names else f"{base}_{sum(n.startswith(base) for n in names)}"
-        names.append(name)
-        parts.append(Part(name, proot, members, mesh))
+        parts.append(
+            (proot, members, _part_mesh(robot, directory, urdf_path, members, root_from_link))
+        )
+    # Name: the semantic label of the first merged link that has one (PartNet's "base" has
+    # none), else the root link's name; a label shared by several parts is numbered (drawer_0...).
+    bases = [
+        next((labels[n] for n in members if n in labels), proot) for proot, members, _ in parts
+    ]
+    seen: dict[str, int] = {}
+    names = []
+    for base in bases:
+        names.append(f"{base}_{seen.get(base, 0)}" if bases.count(base) > 1 else base)
+        seen[base] = seen.get(base, 0) + 1
+    parts = [
+        Part(name, proot, members, mesh)
+        for name, (proot, members, mesh) in zip(names, parts, strict=True)
+    ]
 
     index = {p.root_link: i for i, p in enumerate(parts)}
     joints = []
     for el in moving:
         parent_link, child_link = el.find("parent").get("link"), el.find("child").get("link")
         jtype = el.get("type")
-        axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else None, (1, 0, 0))
+        axis = _floats(
+            el.find("axis").get("xyz") if el.find("axis") is not None else None, (1, 0, 0)
+        )
         if np.linalg.norm(axis) < 1e-12:
             raise PartNetError(f"{urdf_path}: joint {el.get('name')} has a zero axis")
         axis = axis / np.linalg.norm(axis)
@@ -279,4 +304,6 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
             )
         )
     instance_id = directory.name
-    return ArticulatedObject(category, instance_id, directory, urdf_path, tuple(parts), tuple(joints))
+    return ArticulatedObject(
+        category, instance_id, directory, urdf_path, tuple(parts), tuple(joints)
+    )

@@ -65,7 +65,9 @@ def write_partnet_dir(spec: ObjectSpec, out_dir: str | os.PathLike) -> Path:
             mesh_files[link.name] = []
             for i, mesh in enumerate(link.meshes):
                 rel = f"textured_objs/{link.name}-{i}.obj"
-                mesh.export(tmp / rel, file_type="obj", include_normals=False, include_texture=False)
+                mesh.export(
+                    tmp / rel, file_type="obj", include_normals=False, include_texture=False
+                )
                 mesh_files[link.name].append(rel)
         (tmp / "mobility.urdf").write_text(urdf_xml(spec, mesh_files))
         child_joint = {j.child: j for j in spec.joints}

@@ -87,6 +87,8 @@ class ObjectSpec:
             if joint.parent not in names or joint.child not in names:
                 raise ValueError(f"joint {joint.name} refers to an unknown link")
             if joint.type != "fixed" and not joint.lower <= 0.0 <= joint.upper:
-                raise ValueError(f"joint {joint.name}: zero (the rest state) must lie in its limits")
+                raise ValueError(
+                    f"joint {joint.name}: zero (the rest state) must lie in its limits"
+                )
             if abs(np.linalg.norm(joint.axis) - 1.0) > 1e-9:
                 raise ValueError(f"joint {joint.name}: axis must be a unit vector")

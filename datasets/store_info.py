@@ -32,7 +32,8 @@ def summarise(store: Store) -> str:
     planned = store.video_ids
     lines = [
         f"store     {store.path}",
-        f"dataset   {attrs['dataset']} (profile {attrs['config'].get('profile')}, seed {attrs['seed']}, "
+        f"dataset   {attrs['dataset']} (profile {attrs['config'].get('profile')}, "
+        f"seed {attrs['seed']}, "
         f"schema {attrs['ppfbench_schema']}, ppfbench {attrs['package_version']})",
         f"state     {'complete' if attrs.get('complete') else 'INCOMPLETE'}: "
         f"{len(done & set(planned))} of {len(planned)} videos written",
@@ -50,8 +51,10 @@ def summarise(store: Store) -> str:
         rows[key]["frames"] += info.n_frames
         parts[info.attrs["category"]] = info.parts
     lines.append("")
-    lines.append(f"{'category':<12}{'split':<7}{'instances':>10}{'videos':>8}{'frames':>8}  "
-                 f"{'split size':>10}  parts")
+    lines.append(
+        f"{'category':<12}{'split':<7}{'instances':>10}{'videos':>8}{'frames':>8}  "
+        f"{'split size':>10}  parts"
+    )
     for category, split in attrs["splits"].items():
         for name in ("train", "test"):
             row = rows.get((category, name), {"instances": set(), "videos": 0, "frames": 0})
@@ -60,6 +63,8 @@ def summarise(store: Store) -> str:
                 f"{row['frames']:>8}  {len(split[name]):>10}  {', '.join(parts.get(category, []))}"
             )
     total_frames = sum(r["frames"] for r in rows.values())
-    lines.append(f"{'total':<19}{sum(len(r['instances']) for r in rows.values()):>10}"
-                 f"{sum(r['videos'] for r in rows.values()):>8}{total_frames:>8}")
+    lines.append(
+        f"{'total':<19}{sum(len(r['instances']) for r in rows.values()):>10}"
+        f"{sum(r['videos'] for r in rows.values()):>8}{total_frames:>8}"
+    )
     return "\n".join(lines)

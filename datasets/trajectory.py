@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
 from scipy.spatial.transform import Rotation
 
 from datasets.camera import look_at
@@ -125,6 +124,8 @@ def camera_trajectory(
     poses = np.empty((n_frames, 4, 4))
     for t, (az, el, dist, ax, ay, az_) in enumerate(params):
         target = centre_world + np.array([ax, ay, az_])
-        eye = target + dist * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        eye = target + dist * np.array(
+            [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)]
+        )
         poses[t] = look_at(eye, target)
     return poses

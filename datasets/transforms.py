@@ -9,7 +9,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 
-def make_pose(rotation: np.ndarray | None = None, translation: np.ndarray | None = None) -> np.ndarray:
+def make_pose(
+    rotation: np.ndarray | None = None, translation: np.ndarray | None = None
+) -> np.ndarray:
     """(4, 4) float64 pose from a (3, 3) rotation and a (3,) translation (metres)."""
     pose = np.eye(4)
     if rotation is not None:

@@ -165,7 +165,9 @@ def run_video_job(job: VideoJob) -> str:
     return job.video_id
 
 
-def _make_renderer(cfg: GeneratorConfig, obj: ArticulatedObject, support: SupportRect, threads: int):
+def _make_renderer(
+    cfg: GeneratorConfig, obj: ArticulatedObject, support: SupportRect, threads: int
+):
     meshes = [p.mesh for p in obj.parts]
     if cfg.renderer == "raycast":
         return RaycastRenderer(meshes, support, cfg.intrinsics, threads=threads)

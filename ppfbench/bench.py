@@ -25,7 +25,12 @@ def _warm(executor) -> None:
 
 
 def _import_pipeline(_: int) -> None:
-    import datasets.video  # noqa: F401  (import cost is paid once per worker, not per video)
+    # import costs (open3d, SAPIEN, zarr) are paid once per worker, not by the first category
+    import sapien  # noqa: F401
+
+    import datasets.video  # noqa: F401
+
+    time.sleep(0.5)  # hold this worker so that the next warm-up task starts the other one
 
 
 def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
@@ -57,8 +62,10 @@ def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
                     "frames_per_s": round(videos * frames / wall, 1),
                 }
             )
-            print(f"  {category:<12} {rows[-1]['frames']:>5} frames  {wall:6.1f} s  "
-                  f"{rows[-1]['frames_per_s']:6.1f} frames/s")
+            print(
+                f"  {category:<12} {rows[-1]['frames']:>5} frames  {wall:6.1f} s  "
+                f"{rows[-1]['frames_per_s']:6.1f} frames/s"
+            )
     finally:
         if executor is not None:
             executor.shutdown()

@@ -50,12 +50,18 @@ def generate_pm_videos(
     ] = None,
     workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing store.")] = False,
-    renderer: Annotated[str, typer.Option(help="raycast (default) or sapien (needs Vulkan).")] = "raycast",
+    renderer: Annotated[
+        str, typer.Option(help="raycast (default) or sapien (needs Vulkan).")
+    ] = "raycast",
     partnet_root: Annotated[
         Path | None, typer.Option(help="Use real PartNet-Mobility models from this directory.")
     ] = None,
-    category: Annotated[str | None, typer.Option(help="Category of the --partnet-root models.")] = None,
-    ids: Annotated[str | None, typer.Option(help="Comma-separated model ids under --partnet-root.")] = None,
+    category: Annotated[
+        str | None, typer.Option(help="Category of the --partnet-root models.")
+    ] = None,
+    ids: Annotated[
+        str | None, typer.Option(help="Comma-separated model ids under --partnet-root.")
+    ] = None,
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
     from datasets.config import profile_config
@@ -105,7 +111,10 @@ def validate(store: Annotated[Path, typer.Argument(help="The store to check.")])
         s = open_store(store)
     except StoreError as exc:
         fail(str(exc))
-    typer.echo(f"{store}: valid ppfbench store (schema {s.attrs['ppfbench_schema']}, {len(s.video_ids)} videos)")
+    typer.echo(
+        f"{store}: valid ppfbench store "
+        f"(schema {s.attrs['ppfbench_schema']}, {len(s.video_ids)} videos)"
+    )
 
 
 @app.command()
@@ -133,6 +142,50 @@ def bench(
     from ppfbench.bench import run_bench
 
     run_bench(out, frames=frames, workers=workers)
+
+
+@app.command()
+def reproduce(
+    profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
+    data: Annotated[Path, typer.Option(help="Where the stores go.")] = Path("data"),
+    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+) -> None:
+    """Run the main job: every stage that exists, on the embedded defaults.
+
+    Today that is generating PM-Videos at the profile (resumed if interrupted), validating the
+    store and summarising it. Evaluation, PPF-Tracker and the leaderboards join as they land.
+    """
+    import time
+
+    from datasets.config import profile_config
+    from datasets.generate import GenerationError, generate
+    from datasets.store import StoreError, open_store
+    from datasets.store_info import summarise
+    from ppfbench.executors import local_executor
+
+    t0 = time.perf_counter()
+    out = data / profile / "pm_videos.zarr"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    typer.echo(f"[1/2] generate PM-Videos ({profile}) -> {out}")
+    executor = None
+    try:
+        cfg = profile_config(profile)
+        executor = local_executor(workers)
+        generate(
+            cfg,
+            out,
+            executor=executor,
+            progress=_progress("pm-videos"),
+            render_threads=1 if executor is not None else 0,
+        )
+        typer.echo("[2/2] validate and summarise")
+        typer.echo(summarise(open_store(out)))
+    except (GenerationError, StoreError, ValueError) as exc:
+        fail(str(exc))
+    finally:
+        if executor is not None:
+            executor.shutdown(cancel_futures=True)
+    typer.echo(f"done in {time.perf_counter() - t0:.0f} s")
 
 
 def main() -> None:

@@ -22,7 +22,7 @@ from datasets.transforms import apply, invert
 
 @dataclass(frozen=True)
 class SupportRect:
-    """A rectangle in the world plane z = 0, centred at the world origin: ``size_x`` x ``size_y`` m."""
+    """A rectangle in the world plane z = 0, centred at the origin, ``size_x`` x ``size_y`` m."""
 
     size_x: float
     size_y: float
@@ -38,18 +38,29 @@ def pixel_rays(intr: Intrinsics) -> np.ndarray:
 
 
 def _support_depth(
-    rays: np.ndarray, camera_from_world: np.ndarray, support: SupportRect
+    intr: Intrinsics, camera_from_world: np.ndarray, support: SupportRect
 ) -> np.ndarray:
-    """(H, W) float32 z-depth of the support rectangle per pixel, inf where it is missed."""
+    """(H, W) float32 z-depth of the support rectangle per pixel, inf where it is missed.
+
+    A pixel's ray in the world is ``R @ (x_u, y_v, 1)``: every world component is a sum of a
+    term in the column and a term in the row, so the intersection with z = 0 is computed from
+    two broadcast vectors instead of a (H, W, 3) product.
+    """
     world_from_camera = invert(camera_from_world)
-    origin = world_from_camera[:3, 3]
-    d_world = rays[..., 3:] @ world_from_camera[:3, :3].T.astype(np.float32)
+    rot = world_from_camera[:3, :3].astype(np.float32)
+    origin = world_from_camera[:3, 3].astype(np.float32)
+    x_u = ((np.arange(intr.width) + 0.5 - intr.cx) / intr.fx).astype(np.float32)
+    y_v = ((np.arange(intr.height) + 0.5 - intr.cy) / intr.fy).astype(np.float32)
+    d = [rot[i, 0] * x_u[None, :] + (rot[i, 1] * y_v[:, None] + rot[i, 2]) for i in range(3)]
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = -origin[2] / d_world[..., 2]  # z-depth, since direction z = 1 in the camera frame
-        x = origin[0] + s * d_world[..., 0]
-        y = origin[1] + s * d_world[..., 1]
-    inside = (s > 0) & (np.abs(x) <= support.size_x / 2) & (np.abs(y) <= support.size_y / 2)
-    return np.where(inside, s, np.inf).astype(np.float32)
+        s = -origin[2] / d[2]  # z-depth, since a ray's direction has z = 1 in the camera frame
+        inside = (
+            (s > 0)
+            & (np.abs(origin[0] + s * d[0]) <= support.size_x / 2)
+            & (np.abs(origin[1] + s * d[1]) <= support.size_y / 2)
+        )
+    s[~inside] = np.inf
+    return s
 
 
 class RaycastRenderer:
@@ -85,11 +96,13 @@ class RaycastRenderer:
             return 0, intr.height, 0, intr.width
         u = verts_cam[:, 0] / verts_cam[:, 2] * intr.fx + intr.cx
         v = verts_cam[:, 1] / verts_cam[:, 2] * intr.fy + intr.cy
-        u0, u1 = int(np.clip(np.floor(u.min()) - 1, 0, intr.width)), int(
-            np.clip(np.ceil(u.max()) + 1, 0, intr.width)
+        u0, u1 = (
+            int(np.clip(np.floor(u.min()) - 1, 0, intr.width)),
+            int(np.clip(np.ceil(u.max()) + 1, 0, intr.width)),
         )
-        v0, v1 = int(np.clip(np.floor(v.min()) - 1, 0, intr.height)), int(
-            np.clip(np.ceil(v.max()) + 1, 0, intr.height)
+        v0, v1 = (
+            int(np.clip(np.floor(v.min()) - 1, 0, intr.height)),
+            int(np.clip(np.ceil(v.max()) + 1, 0, intr.height)),
         )
         return v0, v1, u0, u1
 
@@ -108,7 +121,7 @@ class RaycastRenderer:
         depth = np.full((intr.height, intr.width), np.inf, dtype=np.float32)
         part_id = np.full((intr.height, intr.width), BACKGROUND, dtype=np.int16)
         if self._support is not None:
-            depth = _support_depth(self._rays, camera_from_world, self._support)
+            depth = _support_depth(intr, camera_from_world, self._support)
             part_id[np.isfinite(depth)] = n_parts
         if v1 > v0 and u1 > u0:
             rays = o3d.core.Tensor(np.ascontiguousarray(self._rays[v0:v1, u0:u1]))

@@ -1,0 +1,74 @@
+"""The command line: exit codes, one-sentence errors, no tracebacks for a user's mistake."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from ppfbench.cli import app
+
+runner = CliRunner()
+
+
+def test_validate_and_info_on_a_valid_store(tiny_store):
+    result = runner.invoke(app, ["validate", str(tiny_store)])
+    assert result.exit_code == 0, result.output
+    assert "valid ppfbench store" in result.output
+    result = runner.invoke(app, ["info", str(tiny_store)])
+    assert result.exit_code == 0, result.output
+    for word in (
+        "laptop",
+        "drawer",
+        "train",
+        "test",
+        "body, drawer_0, drawer_1, drawer_2",
+        "on disk",
+    ):
+        assert word in result.output
+
+
+def test_validate_rejects_a_non_store_with_exit_2(tmp_path):
+    result = runner.invoke(app, ["validate", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "is not a Zarr store" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_generate_refuses_unknown_category_and_bad_paths(tmp_path):
+    out = tmp_path / "x.zarr"
+    result = runner.invoke(
+        app, ["generate", "pm-videos", "--out", str(out), "--categories", "toaster"]
+    )
+    assert result.exit_code == 2 and "unknown category 'toaster'" in result.output
+    result = runner.invoke(app, ["generate", "pm-videos", "--out", str(out), "--profile", "huge"])
+    assert result.exit_code == 2 and "unknown profile 'huge'" in result.output
+    result = runner.invoke(
+        app,
+        [
+            "generate",
+            "pm-videos",
+            "--out",
+            str(out),
+            "--partnet-root",
+            str(tmp_path),
+            "--category",
+            "laptop",
+            "--ids",
+            "42",
+        ],
+    )
+    assert result.exit_code == 2 and "has no mobility.urdf" in result.output
+    assert not out.exists()
+
+
+def test_console_script_exits_2_with_one_line(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "ppfbench.cli", "validate", str(tmp_path / "none.zarr")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "does not exist" in proc.stderr

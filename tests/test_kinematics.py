@@ -1,0 +1,105 @@
+"""SAPIEN's link poses against the URDF's own joint transforms, computed here independently."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from datasets.kinematics import SapienKinematics
+from datasets.partnet_loader import load_partnet
+from datasets.partnet_writer import write_partnet_dir
+from datasets.procedural import CATEGORIES, make_object
+from tests.urdf_fixtures import write_chain_model
+
+
+def _rpy(r: float, p: float, y: float) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw, written out: Rz(y) @ Ry(p) @ Rx(r)."""
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rotation about a unit axis (Rodrigues, written out for an independent check)."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def urdf_fk(urdf_text: str, qpos: dict[str, float]) -> dict[str, np.ndarray]:
+    """root_from_link for every link: the product of origin and motion along each chain."""
+    robot = ET.fromstring(urdf_text)
+    joints = {j.find("child").get("link"): j for j in robot.findall("joint")}
+    poses: dict[str, np.ndarray] = {}
+
+    def pose(link: str) -> np.ndarray:
+        if link in poses:
+            return poses[link]
+        if link not in joints:
+            poses[link] = np.eye(4)
+            return poses[link]
+        j = joints[link]
+        origin = j.find("origin")
+        xyz = (
+            [float(v) for v in origin.get("xyz", "0 0 0").split()]
+            if origin is not None
+            else [0] * 3
+        )
+        rpy = (
+            [float(v) for v in origin.get("rpy", "0 0 0").split()]
+            if origin is not None
+            else [0] * 3
+        )
+        o = np.eye(4)
+        o[:3, :3], o[:3, 3] = _rpy(*rpy), xyz
+        motion = np.eye(4)
+        if j.get("type") != "fixed":
+            axis = np.array([float(v) for v in j.find("axis").get("xyz").split()])
+            axis /= np.linalg.norm(axis)
+            q = qpos[j.get("name")]
+            if j.get("type") == "revolute":
+                motion[:3, :3] = _axis_angle(axis, q)
+            else:
+                motion[:3, 3] = axis * q
+        poses[link] = pose(j.find("parent").get("link")) @ o @ motion
+        return poses[link]
+
+    for link in robot.findall("link"):
+        pose(link.get("name"))
+    return poses
+
+
+def _check(obj, rng: np.random.Generator, n_states: int = 5) -> float:
+    kin = SapienKinematics(obj)
+    text = obj.urdf_path.read_text()
+    worst = 0.0
+    for _ in range(n_states):
+        q = rng.uniform(obj.limits[:, 0], obj.limits[:, 1])
+        ours = kin.link_poses(q)
+        ref = urdf_fk(text, {j.name: float(v) for j, v in zip(obj.joints, q, strict=True)})
+        for k, part in enumerate(obj.parts):
+            worst = max(worst, float(np.abs(ours[k] - ref[part.root_link]).max()))
+    return worst
+
+
+def test_sapien_matches_urdf_chain_with_fixed_links_and_offsets(tmp_path):
+    obj = load_partnet(write_chain_model(tmp_path), "drawer")
+    assert _check(obj, np.random.default_rng(0), n_states=20) < 1e-6
+
+
+@pytest.mark.parametrize("category", sorted(CATEGORIES))
+def test_sapien_matches_urdf_on_procedural_objects(tmp_path, category):
+    obj = load_partnet(write_partnet_dir(make_object(category, 3), tmp_path / category))
+    assert _check(obj, np.random.default_rng(1)) < 1e-6
+
+
+def test_link_poses_are_float64_rotations(tmp_path):
+    obj = load_partnet(write_chain_model(tmp_path), "drawer")
+    poses = SapienKinematics(obj).link_poses(obj.rest_qpos)
+    assert poses.dtype == np.float64
+    for pose in poses:
+        np.testing.assert_allclose(pose[:3, :3].T @ pose[:3, :3], np.eye(3), atol=1e-12)
+        assert np.linalg.det(pose[:3, :3]) == pytest.approx(1.0, abs=1e-12)

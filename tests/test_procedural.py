@@ -1,0 +1,285 @@
+"""Tests of the procedural object families (datasets.procedural)."""
+
+from __future__ import annotations
+
+import functools
+import json
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from datasets.partnet_loader import load_partnet
+from datasets.partnet_writer import write_partnet_dir
+from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
+from datasets.procedural import primitives as P
+from datasets.spec import ObjectSpec
+
+LINKS = {
+    "laptop": ["base", "lid"],
+    "eyeglasses": ["frame", "left_temple", "right_temple"],
+    "dishwasher": ["body", "door"],
+    "scissors": ["blade_a", "blade_b"],
+    "drawer": ["body", "drawer_0", "drawer_1", "drawer_2"],
+}
+JOINT_TYPE = {
+    "laptop": "revolute",
+    "eyeglasses": "revolute",
+    "dishwasher": "revolute",
+    "scissors": "revolute",
+    "drawer": "prismatic",
+}
+MAX_TRIANGLES = 6000
+
+
+@functools.cache
+def objects(category: str) -> tuple[ObjectSpec, ...]:
+    return tuple(make_object(category, i) for i in range(N_INSTANCES))
+
+
+def rest_vertices(spec: ObjectSpec) -> dict[str, np.ndarray]:
+    """Every link's vertices in the root frame at the rest state (all joints at 0)."""
+    offset = {spec.links[0].name: np.zeros(3)}
+    for joint in spec.joints:
+        offset[joint.child] = offset[joint.parent] + np.asarray(joint.origin_xyz)
+    return {
+        link.name: np.concatenate([np.asarray(m.vertices) for m in link.meshes])
+        + offset[link.name]
+        for link in spec.links
+    }
+
+
+def extents(vertices: np.ndarray) -> np.ndarray:
+    return vertices.max(axis=0) - vertices.min(axis=0)
+
+
+def whole(spec: ObjectSpec) -> np.ndarray:
+    return np.concatenate(list(rest_vertices(spec).values()))
+
+
+# --------------------------------------------------------------------------- registry
+
+
+def test_registry_names_and_count():
+    assert list(CATEGORIES) == ["laptop", "eyeglasses", "dishwasher", "scissors", "drawer"]
+    assert N_INSTANCES == 50
+
+
+def test_unknown_category_raises_with_known_names():
+    with pytest.raises(ValueError, match="unknown category 'toaster'; known: laptop") as info:
+        make_object("toaster", 0)
+    for name in CATEGORIES:
+        assert name in str(info.value)
+
+
+def test_negative_instance_id_raises():
+    with pytest.raises(ValueError, match="non-negative"):
+        make_object("laptop", -1)
+
+
+# --------------------------------------------------------------------------- every category
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_names_order_and_joint_types(category):
+    for spec in objects(category):
+        assert spec.category == category
+        assert [link.name for link in spec.links] == LINKS[category]
+        assert [j.child for j in spec.joints] == LINKS[category][1:]
+        assert all(j.parent == LINKS[category][0] for j in spec.joints)
+        assert all(j.type == JOINT_TYPE[category] for j in spec.joints)
+        assert all(j.origin_rpy == (0.0, 0.0, 0.0) for j in spec.joints)
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_instances_are_distinct(category):
+    specs = objects(category)
+    assert [s.instance_id for s in specs] == list(range(N_INSTANCES))
+    params = {json.dumps(s.params, sort_keys=True) for s in specs}
+    assert len(params) == N_INSTANCES
+    shapes = {whole(s).round(9).tobytes() for s in specs}
+    assert len(shapes) == N_INSTANCES
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_deterministic(category):
+    for i in (0, 7, N_INSTANCES - 1):
+        a, b = make_object(category, i), objects(category)[i]
+        assert a.params == b.params
+        for la, lb in zip(a.links, b.links, strict=True):
+            for ma, mb in zip(la.meshes, lb.meshes, strict=True):
+                np.testing.assert_array_equal(ma.vertices, mb.vertices)
+                np.testing.assert_array_equal(ma.faces, mb.faces)
+        assert a.joints == b.joints
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_params_are_json_plain(category):
+    for spec in objects(category):
+        text = json.dumps(spec.params)
+        assert json.loads(text) == spec.params
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_rest_state_stands_on_floor_centred(category):
+    for spec in objects(category):
+        v = whole(spec)
+        assert abs(v[:, 2].min()) < 1e-9
+        centre = (v.min(axis=0) + v.max(axis=0)) / 2
+        assert np.all(np.abs(centre[:2]) < 1e-9)
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_limits_contain_rest_state(category):
+    for spec in objects(category):
+        for j in spec.joints:
+            assert j.lower <= 0.0 < j.upper
+            assert j.lower == 0.0
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_mesh_quality(category):
+    counts = []
+    for spec in objects(category):
+        total = 0
+        for link in spec.links:
+            assert link.meshes, f"{link.name} has no mesh"
+            for mesh in link.meshes:
+                total += len(mesh.faces)
+                assert mesh.area_faces.min() > 1e-10
+                assert np.isfinite(mesh.vertices).all()
+                assert mesh.is_winding_consistent
+                assert mesh.volume > 0  # closed pieces wound outward
+        counts.append(total)
+    assert max(counts) <= MAX_TRIANGLES
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_every_part_has_several_pieces(category):
+    for spec in objects(category)[:5]:
+        for link in spec.links:
+            assert sum(len(m.faces) for m in link.meshes) > 12, link.name
+
+
+@pytest.mark.parametrize("category", list(CATEGORIES))
+def test_write_partnet_dir(category, tmp_path):
+    spec = objects(category)[3]
+    out = write_partnet_dir(spec, tmp_path / f"{category}_3")
+    for name in ("mobility.urdf", "semantics.txt", "meta.json"):
+        assert (out / name).is_file()
+    robot = ET.parse(out / "mobility.urdf").getroot()
+    filenames = [m.get("filename") for m in robot.iter("mesh")]
+    assert filenames
+    assert all((out / f).is_file() for f in filenames)
+    assert [el.get("name") for el in robot.findall("link")] == LINKS[category]
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["model_cat"] == category
+    assert meta["ppfbench_params"] == spec.params
+    loaded = load_partnet(out)
+    assert loaded.part_names == LINKS[category]
+
+
+# --------------------------------------------------------------------------- per category sizes
+
+
+def test_laptop_sizes_and_limits():
+    for spec in objects("laptop"):
+        v = rest_vertices(spec)
+        size = extents(whole(spec))
+        assert 0.28 <= size[0] <= 0.40 and 0.19 <= size[1] <= 0.27
+        assert 0.012 <= extents(v["base"])[2] <= 0.025
+        assert 0.004 <= extents(v["lid"])[2] <= 0.010
+        # Closed lid lies above the base, clear of it.
+        assert v["lid"][:, 2].min() > v["base"][:, 2].max()
+        (joint,) = spec.joints
+        assert joint.axis == (1.0, 0.0, 0.0)
+        assert 1.9 <= joint.upper <= 2.4
+        # Hinge at the back (-y) top edge of the base.
+        assert joint.origin_xyz[1] == pytest.approx(v["base"][:, 1].min())
+
+
+def test_eyeglasses_sizes_and_limits():
+    for spec in objects("eyeglasses"):
+        v = rest_vertices(spec)
+        assert 0.12 <= extents(v["frame"])[0] <= 0.15
+        for temple in ("left_temple", "right_temple"):
+            assert 0.12 <= extents(v[temple])[1] <= 0.15
+            # Open temples reach back (-y) from the frame.
+            assert v[temple][:, 1].min() < v["frame"][:, 1].min() - 0.1
+        assert v["left_temple"][:, 0].mean() < 0 < v["right_temple"][:, 0].mean()
+        left, right = spec.joints
+        assert left.axis == (0.0, 0.0, 1.0) and right.axis == (0.0, 0.0, -1.0)
+        assert all(1.4 <= j.upper <= 1.65 for j in spec.joints)
+
+
+def test_dishwasher_sizes_and_limits():
+    for spec in objects("dishwasher"):
+        size = extents(whole(spec))
+        assert 0.55 <= size[0] <= 0.65
+        assert 0.80 <= size[2] <= 0.90
+        assert 0.55 <= size[1] <= 0.65
+        v = rest_vertices(spec)
+        assert v["door"][:, 1].mean() > v["body"][:, 1].mean()  # the door at +y
+        (joint,) = spec.joints
+        assert abs(joint.axis[0]) == 1.0
+        assert 1.35 <= joint.upper <= 1.6
+
+
+def test_scissors_sizes_and_limits():
+    for spec in objects("scissors"):
+        v = rest_vertices(spec)
+        assert 0.15 <= extents(whole(spec))[0] <= 0.25
+        # Stacked blades: b strictly above a.
+        assert v["blade_b"][:, 2].min() > v["blade_a"][:, 2].max()
+        for key in ("thickness_a", "thickness_b"):
+            assert 0.0015 <= spec.params[key] <= 0.003
+        (joint,) = spec.joints
+        assert abs(joint.axis[2]) == 1.0
+        assert 0.7 <= joint.upper <= 1.1
+
+
+def test_drawer_sizes_and_limits():
+    for spec in objects("drawer"):
+        size = extents(whole(spec))
+        assert 0.40 <= size[0] <= 0.80
+        assert 0.50 <= size[2] <= 1.00
+        assert 0.40 <= size[1] <= 0.60
+        heights = [j.origin_xyz[2] for j in spec.joints]
+        assert heights == sorted(heights, reverse=True)  # top to bottom
+        v = rest_vertices(spec)
+        tray_depth = spec.params["tray_depth"]
+        for joint in spec.joints:
+            assert joint.axis == (0.0, 1.0, 0.0)
+            assert tray_depth < extents(v[joint.child])[1]
+            assert 0.6 * tray_depth <= joint.upper <= 0.85 * tray_depth
+
+
+# --------------------------------------------------------------------------- primitives
+
+
+def test_open_box_is_hollow_and_open():
+    mesh = P.open_box((0.4, 0.3, 0.2), 0.01, "+z")
+    solid = 0.4 * 0.3 * 0.2
+    cavity = 0.38 * 0.28 * 0.19
+    assert mesh.volume == pytest.approx(solid - cavity)
+    np.testing.assert_allclose(mesh.bounds, [[-0.2, -0.15, -0.1], [0.2, 0.15, 0.1]])
+    with pytest.raises(ValueError):
+        P.open_box((1, 1, 1), 0.1, "up")
+
+
+def test_ring_and_prism_are_outward():
+    outer = P.rounded_rect_outline(0.05, 0.03, 0.01)
+    inner = P.rounded_rect_outline(0.04, 0.02, 0.005)
+    ring = P.ring(outer, inner, 0.0, 0.002)
+    plate = P.prism(outer, 0.0, 0.002)
+    hole = P.prism(inner, 0.0, 0.002)
+    assert ring.is_watertight and ring.volume > 0
+    assert ring.volume == pytest.approx(plate.volume - hole.volume)
+    mirrored = P.mirrored_y(plate)
+    assert mirrored.volume == pytest.approx(plate.volume)
+
+
+def test_floor_centre_offset():
+    mesh = P.box((0.2, 0.4, 0.1), center=(1.0, -2.0, 3.0))
+    moved = P.translated(mesh, P.floor_centre_offset([mesh]))
+    np.testing.assert_allclose(moved.bounds, [[-0.1, -0.2, 0.0], [0.1, 0.2, 0.1]], atol=1e-12)
