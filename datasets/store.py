@@ -236,10 +236,13 @@ def _validate_video(root: zarr.Group, vid: str) -> None:
                 )
 
 
-def open_store(path: str | os.PathLike, require_complete: bool = True) -> Store:
+def open_store(
+    path: str | os.PathLike, require_complete: bool = True, check_videos: bool = True
+) -> Store:
     """Open and validate a store.
 
-    Checks the schema version, the root attributes, and for every planned video its group, its
+    Checks the schema version, the root attributes, and (unless ``check_videos`` is false, for
+    workers of a driver that has already checked them) for every planned video its group, its
     attributes and the shape and dtype of every array.
 
     Raises:
@@ -274,7 +277,7 @@ def open_store(path: str | os.PathLike, require_complete: bool = True) -> Store:
             "run the same generate command again to finish it"
         )
     try:
-        for vid in attrs["videos_planned"]:
+        for vid in attrs["videos_planned"] if check_videos else []:
             _validate_video(root, vid)
     except StoreError as exc:
         raise StoreError(f"{path}: {exc}") from None

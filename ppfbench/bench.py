@@ -16,7 +16,7 @@ from pathlib import Path
 from datasets.config import PM_CATEGORIES, SplitPlan, profile_config
 from datasets.generate import generate
 from ppfbench.executors import local_executor
-from ppfbench.machine import describe_machine, machine_line
+from leaderboards.machine import describe_machine, machine_line
 
 
 def _warm(executor) -> None:

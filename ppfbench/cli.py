@@ -145,6 +145,45 @@ def bench(
 
 
 @app.command()
+def evaluate(
+    data: Annotated[Path, typer.Option(help="The store to evaluate on.")],
+    methods: Annotated[str, typer.Option(help="Comma-separated method names.")],
+    out: Annotated[Path, typer.Option(help="The results folder.")],
+    split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
+    frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
+    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing results folder.")] = False,
+) -> None:
+    """Run trackers over every video of a split and score them (docs/RESULTS.md)."""
+    from leaderboards.runner import EvalConfig, EvaluationError
+    from leaderboards.runner import evaluate as run_evaluation
+    from ppfbench.executors import local_executor
+
+    cfg = EvalConfig(
+        store=str(data.resolve()),
+        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+        split=split,
+        frame_stride=frame_stride,
+    )
+    executor = None
+    try:
+        executor = local_executor(workers)
+        summary = run_evaluation(
+            cfg, out, overwrite=overwrite, executor=executor,
+            progress=_progress("evaluate"), workers=workers,
+        )
+    except (EvaluationError, ValueError) as exc:
+        fail(str(exc))
+    finally:
+        if executor is not None:
+            executor.shutdown(cancel_futures=True)
+    cols = ["method", "category", "part_name", "rot_err_deg", "trans_err_m", "iou_3d_pct",
+            "acc_5deg5cm", "n_failed", "median_ms"]
+    typer.echo(summary[cols].to_string(index=False, float_format=lambda x: f"{x:.3f}"))
+    typer.echo(f"results in {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
+
+
+@app.command()
 def reproduce(
     profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
     data: Annotated[Path, typer.Option(help="Where the stores go.")] = Path("data"),

@@ -43,8 +43,7 @@ def rest_vertices(spec: ObjectSpec) -> dict[str, np.ndarray]:
     for joint in spec.joints:
         offset[joint.child] = offset[joint.parent] + np.asarray(joint.origin_xyz)
     return {
-        link.name: np.concatenate([np.asarray(m.vertices) for m in link.meshes])
-        + offset[link.name]
+        link.name: np.concatenate([np.asarray(m.vertices) for m in link.meshes]) + offset[link.name]
         for link in spec.links
     }
 
@@ -283,3 +282,20 @@ def test_floor_centre_offset():
     mesh = P.box((0.2, 0.4, 0.1), center=(1.0, -2.0, 3.0))
     moved = P.translated(mesh, P.floor_centre_offset([mesh]))
     np.testing.assert_allclose(moved.bounds, [[-0.1, -0.2, 0.0], [0.1, 0.2, 0.1]], atol=1e-12)
+
+
+def test_rotated_and_axis_aligned_builders():
+    bar = P.box((0.1, 0.01, 0.01), center=(0.05, 0.0, 0.0))
+    turned = P.rotated(bar, np.pi / 2, (0.0, 0.0, 1.0))
+    np.testing.assert_allclose(
+        turned.bounds, [[-0.005, 0.0, -0.005], [0.005, 0.1, 0.005]], atol=1e-12
+    )
+    for axis, column in (("x", 0), ("y", 1), ("z", 2)):
+        cyl = P.cylinder(0.01, 0.2, center=(1.0, 2.0, 3.0), axis=axis)
+        assert extents(cyl.vertices)[column] == pytest.approx(0.2)
+        washer = P.annulus(0.01, 0.02, 0.003, axis=axis)
+        assert extents(washer.vertices)[column] == pytest.approx(0.003)
+        assert washer.volume == pytest.approx(np.pi * (0.02**2 - 0.01**2) * 0.003, rel=0.03)
+    rim = P.rounded_rim(0.1, 0.06, 0.01, 0.005, 0.002)
+    assert rim.is_watertight and rim.volume > 0
+    np.testing.assert_allclose(extents(rim.vertices), [0.1, 0.06, 0.002])

@@ -119,7 +119,9 @@ def _door(p: dict) -> trimesh.Trimesh:
     else:
         r = 0.008 if style == "bar" else 0.007
         for x in (-hw + 0.02, hw - 0.02):
-            parts.append(P.box_between((x - 0.007, 0.0, zh - 0.007), (x + 0.007, hp - r, zh + 0.007)))
+            parts.append(
+                P.box_between((x - 0.007, 0.0, zh - 0.007), (x + 0.007, hp - r, zh + 0.007))
+            )
         if style == "bar":
             parts.append(P.bar((-hw, hp - r, zh), (hw, hp - r, zh), r, sections=12))
         else:

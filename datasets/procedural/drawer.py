@@ -72,7 +72,9 @@ def _body(p: dict, depth: float, slots: list[tuple[float, float]]) -> trimesh.Tr
     w, h, wall, zb = p["width"], p["height"], p["wall"], p["base_height"]
     parts = [P.open_box((w, depth, h - zb), wall, "+y", (0.0, -depth / 2, (h + zb) / 2))]
     for (_, top), (bottom, _) in zip(slots[1:], slots[:-1], strict=True):
-        parts.append(P.box_between((-w / 2 + wall, -depth + wall, top), (w / 2 - wall, 0.0, bottom)))
+        parts.append(
+            P.box_between((-w / 2 + wall, -depth + wall, top), (w / 2 - wall, 0.0, bottom))
+        )
     if p["base_style"] == "plinth":
         parts.append(P.box_between((-w / 2 + 0.01, -depth + 0.01, 0.0), (w / 2 - 0.01, -0.03, zb)))
     elif p["base_style"] == "feet":
@@ -90,7 +92,8 @@ def _handle(p: dict, panel_w: float, panel_h: float, y0: float) -> list[trimesh.
         return [
             P.box_between((-panel_w * 0.3, y0, panel_h - 0.012), (panel_w * 0.3, y0 + hp, panel_h)),
             P.box_between(
-                (-panel_w * 0.3, y0 + hp - 0.004, panel_h - 0.028), (panel_w * 0.3, y0 + hp, panel_h)
+                (-panel_w * 0.3, y0 + hp - 0.004, panel_h - 0.028),
+                (panel_w * 0.3, y0 + hp, panel_h),
             ),
         ]
     if style == "bar":
@@ -106,7 +109,9 @@ def _handle(p: dict, panel_w: float, panel_h: float, y0: float) -> list[trimesh.
         neck = 0.6 * hp
         parts.append(P.cylinder(0.006, neck, center=(x, y0 + neck / 2, zc), axis="y", sections=12))
         parts.append(
-            P.cylinder(0.015, hp - neck, center=(x, y0 + (hp + neck) / 2, zc), axis="y", sections=16)
+            P.cylinder(
+                0.015, hp - neck, center=(x, y0 + (hp + neck) / 2, zc), axis="y", sections=16
+            )
         )
     return parts
 

@@ -207,7 +207,9 @@ def _temple(p: dict) -> trimesh.Trimesh:
             end + normal * h_tip / 2,
         ]
     )
-    pieces = [P.transformed(P.prism(prof, -t, 0.0), _XY_TO_YZ) for prof in (profile_main, profile_ear)]
+    pieces = [
+        P.transformed(P.prism(prof, -t, 0.0), _XY_TO_YZ) for prof in (profile_main, profile_ear)
+    ]
     return P.merge(pieces)
 
 

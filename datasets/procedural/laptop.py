@@ -100,16 +100,16 @@ def _lid(p: dict) -> trimesh.Trimesh:
     w, d, t, r = p["width"], p["depth"], p["lid_thickness"], p["corner_radius"]
     z0, recess = p["lid_gap"], p["screen_recess"]
     centre = np.array([0.0, d / 2])
-    cover = P.rounded_plate(w, d, t - recess, r, center=(0.0, d / 2, z0 + recess + (t - recess) / 2))
+    cover = P.rounded_plate(
+        w, d, t - recess, r, center=(0.0, d / 2, z0 + recess + (t - recess) / 2)
+    )
     bezel, chin = p["bezel"], p["bezel"] * p["chin_ratio"]
     sw, sd = w - 2 * bezel, d - bezel - chin
     screen_centre = np.array([0.0, chin + sd / 2])
     outer = P.rounded_rect_outline(w, d, r) + centre
     inner = P.rounded_rect_outline(sw, sd, 0.001) + screen_centre
     frame = P.ring(outer, inner, z0, z0 + recess)
-    screen = P.box(
-        (sw, sd, recess / 2), center=(0.0, screen_centre[1], z0 + recess * 0.75)
-    )
+    screen = P.box((sw, sd, recess / 2), center=(0.0, screen_centre[1], z0 + recess * 0.75))
     return P.merge([cover, frame, screen])
 
 

@@ -22,9 +22,8 @@ _AXES = {"x": 0, "y": 1, "z": 2}
 _FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 # The unit cube centred at the origin (8 vertices, 12 outward triangles), the template of boxes.
 _UNIT_BOX = trimesh.creation.box()
-_UNIT_BOX = trimesh.Trimesh(
-    np.array(_UNIT_BOX.vertices), np.array(_UNIT_BOX.faces), process=False
-)
+_UNIT_BOX_VERTICES = np.array(_UNIT_BOX.vertices)  # (8, 3)
+_UNIT_BOX_FACES = np.array(_UNIT_BOX.faces)  # (12, 3)
 
 
 # --------------------------------------------------------------------------- placement helpers
@@ -58,7 +57,7 @@ def rotated(
     axis: Sequence[float],
     point: Sequence[float] = (0.0, 0.0, 0.0),
 ) -> trimesh.Trimesh:
-    """A copy of ``mesh`` rotated by ``angle`` radians about the line through ``point`` along ``axis``.
+    """A copy of ``mesh`` rotated by ``angle`` radians about an axis line.
 
     Args:
         mesh: the mesh, metres.
@@ -194,8 +193,8 @@ def boxes_between(lo: np.ndarray, hi: np.ndarray) -> trimesh.Trimesh:
     """
     lo, hi = np.atleast_2d(lo).astype(float), np.atleast_2d(hi).astype(float)
     centres, extents = (lo + hi) / 2, hi - lo
-    vertices = centres[:, None, :] + _UNIT_BOX.vertices[None] * extents[:, None, :]
-    faces = _UNIT_BOX.faces[None] + 8 * np.arange(len(lo))[:, None, None]
+    vertices = centres[:, None, :] + _UNIT_BOX_VERTICES[None] * extents[:, None, :]
+    faces = _UNIT_BOX_FACES[None] + 8 * np.arange(len(lo))[:, None, None]
     return trimesh.Trimesh(vertices.reshape(-1, 3), faces.reshape(-1, 3), process=False)
 
 

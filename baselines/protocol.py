@@ -1,0 +1,147 @@
+"""What a tracker receives and returns (PROTOCOL.md), and the Tracker protocol itself.
+
+The types carry exactly the fields PROTOCOL.md lists and nothing else: there is no field through
+which a ground-truth pose, part label, canonical shape, joint state or future frame could reach a
+tracker. The one privileged input, ground-truth per-point part labels, exists only on
+:class:`LabelledObservation`, which the harness builds only for a tracker that declares
+``uses = {"part_labels"}``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar, Literal, Protocol, runtime_checkable
+
+import numpy as np
+
+PRIVILEGED_INPUTS = frozenset({"part_labels"})
+"""Every privileged input a tracker may declare in ``uses``."""
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics in pixels (OpenCV axes, pixel centres at u + 0.5, v + 0.5)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """(3, 3) float64."""
+        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
+
+
+@dataclass(frozen=True, eq=False)
+class JointInfo:
+    """One joint of the kinematic tree, as a tracker sees it.
+
+    Attributes:
+        name: the joint's name.
+        type: ``"revolute"`` or ``"prismatic"``.
+        parent, child: part indices.
+        axis_direction: (3,) float64 unit vector in the parent part's frame, **perturbed**.
+        axis_point: (3,) float64 metres, a point on the axis in the parent part's frame,
+            **perturbed**.
+    """
+
+    name: str
+    type: Literal["revolute", "prismatic"]
+    parent: int
+    child: int
+    axis_direction: np.ndarray
+    axis_point: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """One frame, built only from the store's observation arrays.
+
+    Attributes:
+        frame: frame index in the video.
+        timestamp: seconds.
+        points: (N, 3) float32 metres, camera frame: the object's cropped point cloud.
+        depth: (H, W) float32 metres (0 = no return).
+        mask: (H, W) bool, the object's instance mask.
+    """
+
+    frame: int
+    timestamp: float
+    points: np.ndarray
+    depth: np.ndarray
+    mask: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class LabelledObservation(Observation):
+    """An observation with the privileged ground-truth part labels.
+
+    Attributes:
+        part_labels: (N,) uint8, the part index of every point.
+    """
+
+    part_labels: np.ndarray = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, eq=False)
+class InitInfo:
+    """What a tracker gets at ``reset`` (frame 0).
+
+    Attributes:
+        category: e.g. ``"laptop"``.
+        part_names: K names in table order.
+        joints: the kinematic tree (axes perturbed).
+        intrinsics: the camera.
+        observation: frame 0 (a :class:`LabelledObservation` for a privileged tracker).
+        part_poses: (K, 4, 4) float64 camera_from_part at frame 0, **perturbed**.
+        part_extents: (K, 3) float64 metres, **perturbed**.
+    """
+
+    category: str
+    part_names: tuple[str, ...]
+    joints: tuple[JointInfo, ...]
+    intrinsics: CameraIntrinsics
+    observation: Observation
+    part_poses: np.ndarray
+    part_extents: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class PartEstimates:
+    """A tracker's answer for one frame.
+
+    Attributes:
+        poses: (K, 4, 4) float64 camera_from_part.
+        extents: (K, 3) float64 metres, positive.
+        joint_states: optional (J,) float64 (radians or metres); not scored directly (the
+            harness scores joint states from the part poses).
+    """
+
+    poses: np.ndarray
+    extents: np.ndarray
+    joint_states: np.ndarray | None = None
+
+
+@runtime_checkable
+class Tracker(Protocol):
+    """A method under test. One instance tracks one video at a time.
+
+    Attributes:
+        name: the registered name.
+        uses: privileged inputs the method needs (a subset of :data:`PRIVILEGED_INPUTS`);
+            empty for an honest method. Tables mark privileged rows with a dagger.
+    """
+
+    name: ClassVar[str]
+    uses: ClassVar[frozenset[str]]
+
+    def reset(self, init: InitInfo) -> None:
+        """Start a new video."""
+        ...
+
+    def step(self, obs: Observation) -> PartEstimates:
+        """Estimate every part's pose and extents for a frame after frame 0."""
+        ...

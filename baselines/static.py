@@ -1,0 +1,22 @@
+"""``static``: keeps the initial estimate for the whole video, the floor every method must beat."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from baselines.protocol import InitInfo, Observation, PartEstimates
+from baselines.registry import register
+
+
+@register("static")
+class StaticTracker:
+    """Returns the (perturbed) frame-0 poses and extents at every frame."""
+
+    name: ClassVar[str] = "static"
+    uses: ClassVar[frozenset[str]] = frozenset()
+
+    def reset(self, init: InitInfo) -> None:
+        self._estimate = PartEstimates(init.part_poses.copy(), init.part_extents.copy())
+
+    def step(self, obs: Observation) -> PartEstimates:
+        return self._estimate

@@ -1,0 +1,58 @@
+"""Where a result came from: package versions, git revision, machine, threads."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+from leaderboards.machine import describe_machine
+
+PACKAGES = ("ppfbench", "numpy", "scipy", "open3d", "torch", "zarr", "pandas", "sapien", "rerun-sdk")
+
+
+def package_versions() -> dict[str, str]:
+    out = {}
+    for name in PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def git_revision(repo: Path | None = None) -> str:
+    """``git describe``-like: the commit hash, with ``-dirty`` when the tree has changes."""
+    repo = repo or Path(__file__).resolve().parents[1]
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=repo, capture_output=True, text=True, check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return rev + ("-dirty" if dirty else "")
+
+
+def thread_counts(workers: int) -> dict:
+    import torch
+
+    return {
+        "workers": workers,
+        "torch_threads": torch.get_num_threads(),
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+        "cpu_count": os.cpu_count(),
+    }
+
+
+def provenance(workers: int) -> dict:
+    return {
+        "packages": package_versions(),
+        "git_revision": git_revision(),
+        "machine": describe_machine(),
+        "threads": thread_counts(workers),
+    }

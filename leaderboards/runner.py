@@ -1,0 +1,232 @@
+"""``ppfbench evaluate``: every method on every video of a split, into a results folder.
+
+The driver checks the request, plans one :class:`EvalJob` per (method, video), hands the missing
+ones to an executor, and only when all have finished writes ``per_frame.parquet``,
+``summary.csv``, ``failures.csv`` and ``run.json`` (docs/RESULTS.md). Each job writes only its own
+files, atomically, so an interrupted run resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import traceback
+from collections.abc import Callable, Iterable
+from concurrent.futures import Executor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from baselines.registry import UnknownMethodError, available, make_tracker
+from datasets.config_io import to_dict, to_json
+from datasets.store import StoreError, open_store
+from leaderboards.episode import run_episode
+from leaderboards.provenance import provenance
+from leaderboards.results_io import method_slug, write_csv, write_json, write_npz, write_parquet
+from leaderboards.scoring import score_episode
+from leaderboards.summary import summarise
+
+SPLITS = ("train", "test")
+
+
+class EvaluationError(ValueError):
+    """An evaluation request that cannot be carried out; the message is one sentence."""
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What an evaluation run measures.
+
+    Attributes:
+        store: the store's path.
+        methods: registered method names.
+        split: ``test`` (default) or ``train``.
+        frame_stride: evaluate every S-th frame (larger inter-frame motion without new data).
+    """
+
+    store: str
+    methods: tuple[str, ...]
+    split: str = "test"
+    frame_stride: int = 1
+
+
+@dataclass(frozen=True)
+class EvalJob:
+    """One method on one video; writes ``videos/<method_slug>/<video>.{npz,json,parquet}``."""
+
+    store: str
+    video_id: str
+    method: str
+    out: str
+    frame_stride: int
+
+
+def _video_paths(out: Path, method: str, video_id: str) -> dict[str, Path]:
+    base = out / "videos" / method_slug(method)
+    return {ext: base / f"{video_id}.{ext}" for ext in ("json", "npz", "parquet")}
+
+
+def run_eval_job(job: EvalJob) -> dict:
+    """Run one method on one video and score it. A tracker's failure is recorded, not raised."""
+    store = open_store(job.store, check_videos=False)
+    paths = _video_paths(Path(job.out), job.method, job.video_id)
+    tracker = make_tracker(job.method)
+    privileged = bool(getattr(tracker, "uses", frozenset()))
+    try:
+        result = run_episode(tracker, store, job.video_id, job.frame_stride)
+    except Exception as exc:  # a tracker's bug must not stop the run: record it
+        status = {
+            "status": "failed",
+            "method": job.method,
+            "video": job.video_id,
+            "reason": f"{type(exc).__name__}: {exc}".splitlines()[0][:500],
+            "traceback": traceback.format_exc(limit=5),
+        }
+        write_json(paths["json"], status)
+        return status
+    write_npz(
+        paths["npz"],
+        frames=result.frames,
+        poses=result.poses,
+        extents=result.extents,
+        step_ns=result.step_ns,
+        init_poses=result.init.poses,
+        init_extents=result.init.extents,
+    )
+    rows = score_episode(store, job.video_id, job.method, privileged, result)
+    write_parquet(paths["parquet"], rows)
+    status = {"status": "ok", "method": job.method, "video": job.video_id, "privileged": privileged}
+    write_json(paths["json"], status)
+    return status
+
+
+def check_request(cfg: EvalConfig) -> list[str]:
+    """Validate the store, the methods, the split and the stride; return the video ids.
+
+    Raises:
+        EvaluationError: with one sentence.
+    """
+    try:
+        store = open_store(cfg.store)
+    except StoreError as exc:
+        raise EvaluationError(str(exc)) from None
+    if not cfg.methods:
+        raise EvaluationError(f"no method given; known: {', '.join(available())}")
+    for method in cfg.methods:
+        try:
+            make_tracker(method)
+        except UnknownMethodError as exc:
+            raise EvaluationError(str(exc)) from None
+    if len(set(cfg.methods)) != len(cfg.methods):
+        raise EvaluationError("a method is named twice in --methods")
+    if cfg.split not in SPLITS:
+        raise EvaluationError(f"unknown split {cfg.split!r}; known: {', '.join(SPLITS)}")
+    if cfg.frame_stride < 1:
+        raise EvaluationError("--frame-stride must be at least 1")
+    videos = [v.video_id for v in store.videos(split=cfg.split)]
+    if not videos:
+        raise EvaluationError(f"{cfg.store} has no {cfg.split} videos")
+    return videos
+
+
+def _prepare_out(out: Path, cfg: EvalConfig, overwrite: bool) -> None:
+    config_file = out / "config.json"
+    if out.exists() and overwrite:
+        shutil.rmtree(out)
+    if out.exists():
+        if not config_file.is_file():
+            if any(out.iterdir()):
+                raise EvaluationError(
+                    f"{out} exists and is not a results folder; pass --overwrite to replace it"
+                )
+        elif json.loads(config_file.read_text()) != json.loads(to_json(cfg)):
+            raise EvaluationError(
+                f"{out} holds results of a different configuration; pass --overwrite to replace it"
+            )
+    out.mkdir(parents=True, exist_ok=True)
+    if not config_file.is_file():
+        write_json(config_file, to_dict(cfg))
+
+
+def _finished(out: Path, job: EvalJob) -> bool:
+    path = _video_paths(out, job.method, job.video_id)["json"]
+    return path.is_file()
+
+
+def evaluate(
+    cfg: EvalConfig,
+    out: str | Path,
+    overwrite: bool = False,
+    executor: Executor | None = None,
+    progress: Callable[[Iterable, int], Iterable] | None = None,
+    workers: int = 1,
+) -> pd.DataFrame:
+    """Run (or finish) an evaluation; returns the summary table.
+
+    Args:
+        cfg: what to measure.
+        out: the results folder; an existing one with the same configuration is resumed, one
+            with another configuration is an error unless ``overwrite``.
+        executor: runs the jobs (``None``: in this process).
+        progress: wraps the iterator of finished jobs; gets (iterable, total).
+        workers: recorded in run.json.
+
+    Raises:
+        EvaluationError: a request that cannot be carried out (nothing is written then).
+    """
+    out = Path(out)
+    videos = check_request(cfg)
+    if out.exists() and not out.is_dir():
+        raise EvaluationError(f"{out} exists and is not a directory")
+    if not out.resolve().parent.is_dir():
+        raise EvaluationError(f"cannot write {out}: {out.resolve().parent} is not a directory")
+    _prepare_out(out, cfg, overwrite)
+    jobs = [
+        EvalJob(cfg.store, vid, method, str(out), cfg.frame_stride)
+        for method in cfg.methods
+        for vid in videos
+    ]
+    todo = [j for j in jobs if not _finished(out, j)]
+    if executor is None:
+        finished: Iterable = (run_eval_job(j) for j in todo)
+    else:
+        futures = [executor.submit(run_eval_job, j) for j in todo]
+        finished = (f.result() for f in as_completed(futures))
+    if progress is not None:
+        finished = progress(finished, len(todo))
+    for _ in finished:
+        pass
+    return finalise(out, cfg, jobs, workers)
+
+
+def finalise(out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int) -> pd.DataFrame:
+    """Concatenate the per-video files and write the run's tables and record."""
+    frames, failures = [], []
+    for job in jobs:
+        paths = _video_paths(out, job.method, job.video_id)
+        status = json.loads(paths["json"].read_text())
+        if status["status"] == "ok":
+            frames.append(pd.read_parquet(paths["parquet"]))
+        else:
+            failures.append({"method": job.method, "video": job.video_id, "reason": status["reason"]})
+    per_frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
+    store = open_store(cfg.store, check_videos=False)
+    video_meta = {v.video_id: v.attrs for v in store.videos(split=cfg.split)}
+    summary = summarise(per_frame, failures_df, video_meta, list(cfg.methods))
+    write_parquet(out / "per_frame.parquet", per_frame)
+    write_csv(out / "summary.csv", summary)
+    write_csv(out / "failures.csv", failures_df)
+    store_attrs = {k: v for k, v in store.attrs.items() if k != "videos_planned"}
+    write_json(
+        out / "run.json",
+        {
+            "config": to_dict(cfg),
+            "store_attrs": store_attrs,
+            "n_jobs": len(jobs),
+            "n_failed": len(failures),
+            **provenance(workers),
+        },
+    )
+    return summary

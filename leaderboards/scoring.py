@@ -1,0 +1,112 @@
+"""Score one episode against the store's ground truth: one row per scored frame and part.
+
+This is the only place where a tracker's answer meets ground truth. Frame 0 is not scored.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.spatial.transform import Rotation
+
+from datasets.store import Store
+from datasets.transforms import invert, make_pose
+from leaderboards.episode import EpisodeResult
+from metrics import (
+    LOST_ROTATION_DEG,
+    LOST_TRANSLATION_M,
+    aabb_iou_legacy,
+    joint_state_error,
+    joint_state_from_poses,
+    lost_frame,
+    obb_iou_batch,
+    rotation_error_deg,
+    translation_error_m,
+)
+
+
+def joint_motion(joint_type: str, direction: np.ndarray, point: np.ndarray, q: float) -> np.ndarray:
+    """(4, 4) motion of a joint by ``q`` in its parent's frame: a rotation about the axis through
+    ``point`` (revolute, radians) or a translation along it (prismatic, metres)."""
+    if joint_type == "revolute":
+        rot = Rotation.from_rotvec(direction * q).as_matrix()
+        return make_pose(rot, point - rot @ point)
+    return make_pose(translation=direction * q)
+
+
+def rest_child_in_parent(
+    joint: dict, parent_pose: np.ndarray, child_pose: np.ndarray, q: float
+) -> np.ndarray:
+    """(4, 4) parent_from_child at the joint's rest state, from one ground-truth frame."""
+    rest = float(np.clip(0.0, joint["lower"], joint["upper"]))
+    motion = joint_motion(
+        joint["type"], np.asarray(joint["axis_direction"]), np.asarray(joint["axis_point"]), q - rest
+    )
+    return invert(motion) @ invert(parent_pose) @ child_pose
+
+
+def score_episode(
+    store: Store, video_id: str, method: str, privileged: bool, result: EpisodeResult
+) -> pd.DataFrame:
+    """The per-frame rows of docs/RESULTS.md for one method on one video."""
+    attrs = store.videos_by_id([video_id])[0].attrs
+    gt = store.ground_truth(video_id)
+    frames = result.frames[1:]
+    gt_poses = gt["poses"][:][frames]
+    gt_extents = gt["extents"][:][frames]
+    gt_q = gt["joint_states"][:]
+    pred_poses, pred_extents = result.poses[1:], result.extents[1:]
+    n_frames, n_parts = len(frames), len(attrs["parts"])
+
+    rot = rotation_error_deg(pred_poses[..., :3, :3], gt_poses[..., :3, :3])
+    trans = translation_error_m(pred_poses[..., :3, 3], gt_poses[..., :3, 3])
+    flat = (n_frames * n_parts, 4, 4)
+    iou = obb_iou_batch(
+        pred_poses.reshape(flat), pred_extents.reshape(-1, 3),
+        gt_poses.reshape(flat), gt_extents.reshape(-1, 3),
+    ).reshape(n_frames, n_parts)
+    iou_legacy = aabb_iou_legacy(
+        pred_poses.reshape(flat), pred_extents.reshape(-1, 3),
+        gt_poses.reshape(flat), gt_extents.reshape(-1, 3),
+    ).reshape(n_frames, n_parts)
+
+    joint_err = np.full((n_frames, n_parts), np.nan)
+    joint_type = [""] * n_parts
+    all_gt_poses = gt["poses"]
+    for j, joint in enumerate(attrs["joints"]):
+        p, c = int(joint["parent"]), int(joint["child"])
+        rest = rest_child_in_parent(joint, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, j])
+        args = (joint["type"], np.asarray(joint["axis_direction"]), np.asarray(joint["axis_point"]), rest)
+        q_pred = joint_state_from_poses(pred_poses[:, p], pred_poses[:, c], *args)
+        q_true = joint_state_from_poses(gt_poses[:, p], gt_poses[:, c], *args)
+        joint_err[:, c] = joint_state_error(q_pred, q_true, joint["type"])
+        joint_type[c] = joint["type"]
+
+    lost = np.zeros((n_frames, n_parts), dtype=bool)
+    for k in range(n_parts):
+        first = lost_frame(rot[:, k], trans[:, k], LOST_ROTATION_DEG, LOST_TRANSLATION_M)
+        if first is not None:
+            lost[first:, k] = True
+
+    step_ms = result.step_ns[1:] / 1e6
+    return pd.DataFrame(
+        {
+            "dataset": store.attrs["dataset"],
+            "category": attrs["category"],
+            "instance": attrs["instance_id"],
+            "video": video_id,
+            "method": method,
+            "privileged": privileged,
+            "frame": np.repeat(frames, n_parts),
+            "part": np.tile(np.arange(n_parts), n_frames),
+            "part_name": np.tile(np.array(attrs["parts"], dtype=object), n_frames),
+            "rot_err_deg": rot.ravel(),
+            "trans_err_m": trans.ravel(),
+            "iou_3d_pct": iou.ravel(),
+            "iou_aabb_legacy_pct": iou_legacy.ravel(),
+            "joint_err": joint_err.ravel(),
+            "joint_type": np.tile(np.array(joint_type, dtype=object), n_frames),
+            "step_ms": np.repeat(step_ms, n_parts),
+            "lost": lost.ravel(),
+        }
+    )

@@ -1,0 +1,115 @@
+"""summary.csv: method x dataset x category x part aggregates of per_frame rows (docs/RESULTS.md)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from metrics import ACCURACY_THRESHOLDS, accuracy, drift_slope_per_100
+
+SUMMARY_COLUMNS = [
+    "method", "privileged", "dataset", "category", "part", "part_name", "n_videos", "n_failed",
+    "n_frames", "rot_err_deg", "trans_err_m", "iou_3d_pct", "acc_5deg5cm", "acc_10deg10cm",
+    "joint_err", "joint_unit", "last_rot_err_deg", "last_trans_err_m", "drift_rot_deg_per_100",
+    "drift_trans_m_per_100", "lost_share", "lost_any_share", "median_frames_to_loss",
+    "median_ms", "p95_ms",
+]  # fmt: skip
+
+_JOINT_UNIT = {"revolute": "deg", "prismatic": "m", "": ""}
+
+
+def _per_video(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per (video, part): last-frame errors, drift slopes, loss."""
+    out = []
+    for (video, part), g in rows.groupby(["video", "part"], sort=False):
+        g = g.sort_values("frame")
+        frames = g["frame"].to_numpy()
+        lost = g["lost"].to_numpy()
+        out.append(
+            {
+                "video": video,
+                "part": part,
+                "last_rot": g["rot_err_deg"].iloc[-1],
+                "last_trans": g["trans_err_m"].iloc[-1],
+                "slope_rot": drift_slope_per_100(g["rot_err_deg"].to_numpy(), frames),
+                "slope_trans": drift_slope_per_100(g["trans_err_m"].to_numpy(), frames),
+                "lost": bool(lost.any()),
+                "frames_to_loss": float(frames[np.argmax(lost)]) if lost.any() else np.nan,
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def summarise(
+    per_frame: pd.DataFrame,
+    failures: pd.DataFrame,
+    video_meta: dict[str, dict],
+    methods: list[str],
+) -> pd.DataFrame:
+    """One row per method x dataset x category x part, in method order then table order.
+
+    Args:
+        per_frame: the rows of every successful video.
+        failures: method, video, reason of every failed video.
+        video_meta: video id -> its store attributes (category, parts), for failed-only cells.
+        methods: method order.
+    """
+    rows = []
+    categories = sorted({m["category"] for m in video_meta.values()})
+    for method in methods:
+        mine = per_frame[per_frame["method"] == method] if len(per_frame) else per_frame
+        failed = failures[failures["method"] == method]["video"].tolist() if len(failures) else []
+        for category in categories:
+            cat_videos = [v for v, m in video_meta.items() if m["category"] == category]
+            n_failed = sum(v in cat_videos for v in failed)
+            parts = video_meta[cat_videos[0]]["parts"]
+            cell = mine[mine["category"] == category] if len(mine) else mine
+            per_video = _per_video(cell) if len(cell) else pd.DataFrame()
+            lost_any = (
+                per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan
+            )
+            steps = (
+                cell.drop_duplicates(["video", "frame"])["step_ms"].to_numpy()
+                if len(cell)
+                else np.array([])
+            )
+            for k, part_name in enumerate(parts):
+                g = cell[cell["part"] == k] if len(cell) else cell
+                pv = per_video[per_video["part"] == k] if len(per_video) else per_video
+                row = {
+                    "method": method,
+                    "privileged": bool(g["privileged"].iloc[0]) if len(g) else False,
+                    "dataset": g["dataset"].iloc[0] if len(g) else "",
+                    "category": category,
+                    "part": k,
+                    "part_name": part_name,
+                    "n_videos": len(cat_videos),
+                    "n_failed": n_failed,
+                    "n_frames": len(g),
+                }
+                if len(g):
+                    jtype = g["joint_type"].iloc[0]
+                    row.update(
+                        rot_err_deg=g["rot_err_deg"].mean(),
+                        trans_err_m=g["trans_err_m"].mean(),
+                        iou_3d_pct=g["iou_3d_pct"].mean(),
+                        acc_5deg5cm=accuracy(
+                            g["rot_err_deg"], g["trans_err_m"], *ACCURACY_THRESHOLDS["5deg5cm"]
+                        ),
+                        acc_10deg10cm=accuracy(
+                            g["rot_err_deg"], g["trans_err_m"], *ACCURACY_THRESHOLDS["10deg10cm"]
+                        ),
+                        joint_err=g["joint_err"].mean() if jtype else np.nan,
+                        joint_unit=_JOINT_UNIT[jtype],
+                        last_rot_err_deg=pv["last_rot"].mean(),
+                        last_trans_err_m=pv["last_trans"].mean(),
+                        drift_rot_deg_per_100=pv["slope_rot"].mean(),
+                        drift_trans_m_per_100=pv["slope_trans"].mean(),
+                        lost_share=pv["lost"].mean(),
+                        lost_any_share=lost_any,
+                        median_frames_to_loss=pv["frames_to_loss"].median(),
+                        median_ms=float(np.median(steps)),
+                        p95_ms=float(np.percentile(steps, 95)),
+                    )
+                rows.append(row)
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
