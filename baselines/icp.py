@@ -98,7 +98,9 @@ class _PartIcp:
             target = _cloud(own)
             if self.config.variant == "point_to_plane":
                 target.estimate_normals(
-                    o3d.geometry.KDTreeSearchParamHybrid(radius=self.config.normal_radius_m, max_nn=30)
+                    o3d.geometry.KDTreeSearchParamHybrid(
+                        radius=self.config.normal_radius_m, max_nn=30
+                    )
                 )
                 target.orient_normals_towards_camera_location(np.zeros(3))
             result = o3d.pipelines.registration.registration_icp(
@@ -121,10 +123,22 @@ class IcpTracker(_PartIcp):
     name: ClassVar[str] = "icp"
 
     def _initial_labels(self, init: InitInfo) -> np.ndarray:
-        return assign_by_boxes(init.observation.points.astype(np.float64), self._poses, self._extents)
+        return assign_by_boxes(
+            init.observation.points.astype(np.float64), self._poses, self._extents
+        )
 
     def _labels(self, obs: Observation) -> np.ndarray:
         return assign_by_models(obs.points.astype(np.float64), self._models, self._poses)
+
+
+@register("icp/point-to-plane")
+class IcpPointToPlaneTracker(IcpTracker):
+    """``icp`` with the point-to-plane objective (normals of the observed points)."""
+
+    name: ClassVar[str] = "icp/point-to-plane"
+
+    def __init__(self, config: IcpConfig | None = None) -> None:
+        super().__init__(config or IcpConfig(variant="point_to_plane"))
 
 
 @register("icp-oracle-seg")

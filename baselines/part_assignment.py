@@ -36,6 +36,8 @@ def assign_by_models(points: np.ndarray, models: list[np.ndarray], poses: np.nda
         models: K arrays (M_k, 3) in the part frames (a model may be empty).
         poses: (K, 4, 4) camera_from_part.
     """
+    if not any(len(m) for m in models):
+        raise ValueError("no part model has any point")
     posed, owner = [], []
     for k, model in enumerate(models):
         if len(model):

@@ -65,9 +65,7 @@ def make_tracker(name: str) -> Tracker:
     else:
         eps = _entry_points()
         if name not in eps:
-            raise UnknownMethodError(
-                f"unknown method {name!r}; known: {', '.join(available())}"
-            )
+            raise UnknownMethodError(f"unknown method {name!r}; known: {', '.join(available())}")
         tracker = eps[name].load()()
     unknown = set(getattr(tracker, "uses", frozenset())) - PRIVILEGED_INPUTS
     if unknown:

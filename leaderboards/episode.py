@@ -134,7 +134,9 @@ def check_estimates(est: object, n_parts: int) -> tuple[np.ndarray, np.ndarray]:
     return poses, extents
 
 
-def run_episode(tracker: Tracker, store: Store, video_id: str, frame_stride: int = 1) -> EpisodeResult:
+def run_episode(
+    tracker: Tracker, store: Store, video_id: str, frame_stride: int = 1
+) -> EpisodeResult:
     """Reset the tracker on frame 0 and step it through every ``frame_stride``-th frame.
 
     Raises:
@@ -162,7 +164,9 @@ def run_episode(tracker: Tracker, store: Store, video_id: str, frame_stride: int
             category=attrs["category"],
             part_names=tuple(attrs["parts"]),
             joints=joints,
-            intrinsics=CameraIntrinsics(**{k: intr[k] for k in ("width", "height", "fx", "fy", "cx", "cy")}),
+            intrinsics=CameraIntrinsics(
+                **{k: intr[k] for k in ("width", "height", "fx", "fy", "cx", "cy")}
+            ),
             observation=observations[0],
             part_poses=_readonly(init.poses.copy()),
             part_extents=_readonly(init.extents.copy()),

@@ -50,7 +50,9 @@ class InitialState:
 
 def perturbation_rng(store_seed: int, video_id: str) -> np.random.Generator:
     """The generator of a video's initial state."""
-    return np.random.default_rng(np.random.SeedSequence([store_seed, zlib.crc32(video_id.encode())]))
+    return np.random.default_rng(
+        np.random.SeedSequence([store_seed, zlib.crc32(video_id.encode())])
+    )
 
 
 def _unit(rng: np.random.Generator) -> np.ndarray:

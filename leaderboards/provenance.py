@@ -9,7 +9,17 @@ from pathlib import Path
 
 from leaderboards.machine import describe_machine
 
-PACKAGES = ("ppfbench", "numpy", "scipy", "open3d", "torch", "zarr", "pandas", "sapien", "rerun-sdk")
+PACKAGES = (
+    "ppfbench",
+    "numpy",
+    "scipy",
+    "open3d",
+    "torch",
+    "zarr",
+    "pandas",
+    "sapien",
+    "rerun-sdk",
+)
 
 
 def package_versions() -> dict[str, str]:
@@ -31,7 +41,10 @@ def git_revision(repo: Path | None = None) -> str:
         ).stdout.strip()
         dirty = subprocess.run(
             ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=repo, capture_output=True, text=True, check=True,
+            cwd=repo,
+            capture_output=True,
+            text=True,
+            check=True,
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"

@@ -29,7 +29,9 @@ def _atomic(path: Path, write) -> None:
 
 
 def write_json(path: Path, data: dict) -> None:
-    _atomic(path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=2, sort_keys=True) + "\n"))
+    _atomic(
+        path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+    )
 
 
 def write_npz(path: Path, **arrays: np.ndarray) -> None:

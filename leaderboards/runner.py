@@ -209,7 +209,9 @@ def finalise(out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int) -> p
         if status["status"] == "ok":
             frames.append(pd.read_parquet(paths["parquet"]))
         else:
-            failures.append({"method": job.method, "video": job.video_id, "reason": status["reason"]})
+            failures.append(
+                {"method": job.method, "video": job.video_id, "reason": status["reason"]}
+            )
     per_frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)

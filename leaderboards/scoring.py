@@ -7,15 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.spatial.transform import Rotation
 
 from datasets.store import Store
-from datasets.transforms import invert, make_pose
+from datasets.transforms import invert
 from leaderboards.episode import EpisodeResult
 from metrics import (
     LOST_ROTATION_DEG,
     LOST_TRANSLATION_M,
     aabb_iou_legacy,
+    joint_motion,
     joint_state_error,
     joint_state_from_poses,
     lost_frame,
@@ -25,22 +25,16 @@ from metrics import (
 )
 
 
-def joint_motion(joint_type: str, direction: np.ndarray, point: np.ndarray, q: float) -> np.ndarray:
-    """(4, 4) motion of a joint by ``q`` in its parent's frame: a rotation about the axis through
-    ``point`` (revolute, radians) or a translation along it (prismatic, metres)."""
-    if joint_type == "revolute":
-        rot = Rotation.from_rotvec(direction * q).as_matrix()
-        return make_pose(rot, point - rot @ point)
-    return make_pose(translation=direction * q)
-
-
 def rest_child_in_parent(
     joint: dict, parent_pose: np.ndarray, child_pose: np.ndarray, q: float
 ) -> np.ndarray:
     """(4, 4) parent_from_child at the joint's rest state, from one ground-truth frame."""
     rest = float(np.clip(0.0, joint["lower"], joint["upper"]))
     motion = joint_motion(
-        joint["type"], np.asarray(joint["axis_direction"]), np.asarray(joint["axis_point"]), q - rest
+        joint["type"],
+        np.asarray(joint["axis_direction"]),
+        np.asarray(joint["axis_point"]),
+        q - rest,
     )
     return invert(motion) @ invert(parent_pose) @ child_pose
 
@@ -62,12 +56,16 @@ def score_episode(
     trans = translation_error_m(pred_poses[..., :3, 3], gt_poses[..., :3, 3])
     flat = (n_frames * n_parts, 4, 4)
     iou = obb_iou_batch(
-        pred_poses.reshape(flat), pred_extents.reshape(-1, 3),
-        gt_poses.reshape(flat), gt_extents.reshape(-1, 3),
+        pred_poses.reshape(flat),
+        pred_extents.reshape(-1, 3),
+        gt_poses.reshape(flat),
+        gt_extents.reshape(-1, 3),
     ).reshape(n_frames, n_parts)
     iou_legacy = aabb_iou_legacy(
-        pred_poses.reshape(flat), pred_extents.reshape(-1, 3),
-        gt_poses.reshape(flat), gt_extents.reshape(-1, 3),
+        pred_poses.reshape(flat),
+        pred_extents.reshape(-1, 3),
+        gt_poses.reshape(flat),
+        gt_extents.reshape(-1, 3),
     ).reshape(n_frames, n_parts)
 
     joint_err = np.full((n_frames, n_parts), np.nan)
@@ -76,7 +74,12 @@ def score_episode(
     for j, joint in enumerate(attrs["joints"]):
         p, c = int(joint["parent"]), int(joint["child"])
         rest = rest_child_in_parent(joint, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, j])
-        args = (joint["type"], np.asarray(joint["axis_direction"]), np.asarray(joint["axis_point"]), rest)
+        args = (
+            joint["type"],
+            np.asarray(joint["axis_direction"]),
+            np.asarray(joint["axis_point"]),
+            rest,
+        )
         q_pred = joint_state_from_poses(pred_poses[:, p], pred_poses[:, c], *args)
         q_true = joint_state_from_poses(gt_poses[:, p], gt_poses[:, c], *args)
         joint_err[:, c] = joint_state_error(q_pred, q_true, joint["type"])

@@ -1,11 +1,11 @@
-"""summary.csv: method x dataset x category x part aggregates of per_frame rows (docs/RESULTS.md)."""
+"""summary.csv: method x dataset x category x part aggregates of per_frame rows (RESULTS.md)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from metrics import ACCURACY_THRESHOLDS, accuracy, drift_slope_per_100
+from metrics import ACCURACY_THRESHOLDS, accuracy, drift_slope_per_100, timing_summary
 
 SUMMARY_COLUMNS = [
     "method", "privileged", "dataset", "category", "part", "part_name", "n_videos", "n_failed",
@@ -65,14 +65,10 @@ def summarise(
             parts = video_meta[cat_videos[0]]["parts"]
             cell = mine[mine["category"] == category] if len(mine) else mine
             per_video = _per_video(cell) if len(cell) else pd.DataFrame()
-            lost_any = (
-                per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan
-            )
-            steps = (
-                cell.drop_duplicates(["video", "frame"])["step_ms"].to_numpy()
-                if len(cell)
-                else np.array([])
-            )
+            lost_any = per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan
+            step_ms = cell.drop_duplicates(["video", "frame"])["step_ms"] if len(cell) else []
+            # per_frame keeps ms; the durations were integer ns, so this round trip is exact
+            timing = timing_summary(np.rint(np.asarray(step_ms, float) * 1e6).astype(np.int64))
             for k, part_name in enumerate(parts):
                 g = cell[cell["part"] == k] if len(cell) else cell
                 pv = per_video[per_video["part"] == k] if len(per_video) else per_video
@@ -108,8 +104,8 @@ def summarise(
                         lost_share=pv["lost"].mean(),
                         lost_any_share=lost_any,
                         median_frames_to_loss=pv["frames_to_loss"].median(),
-                        median_ms=float(np.median(steps)),
-                        p95_ms=float(np.percentile(steps, 95)),
+                        median_ms=timing["median_ms"],
+                        p95_ms=timing["p95_ms"],
                     )
                 rows.append(row)
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)

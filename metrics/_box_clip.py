@@ -22,19 +22,30 @@ contiguous rows.
 
 Degenerate contacts (an edge of one box lying in a face of the other) cost nothing but rounding:
 Sutherland-Hodgman is continuous in its inputs, and a polygon whose inside run rounding has broken
-goes through the general form of the step. The one configuration clipping cannot resolve, a face
-of A coplanar with a face of B, is found first (within ``COPLANAR_RTOL`` of the boxes' size):
-with the same outward normal B's plane and face are dropped (A's face carries that part of the
-surface; the volume changes by at most the tolerance times the face's area), with opposite
-normals the boxes only touch and the volume is 0.
+goes through the general form of the step. Two configurations need care:
+
+- a face of A coplanar with a plane of B (all four corners within ``COPLANAR_RTOL`` of the boxes'
+  size, that is within rounding): with the same outward normal B's plane and face are dropped (A's
+  face carries that part of the surface), with opposite normals the boxes only touch and the
+  volume is 0;
+- a face and a plane of the other box that are nearly, but not, parallel (the sine of their
+  angle at most ``NEAR_PARALLEL_SIN``) and cross within the face: where the crossing line falls is
+  ill-conditioned (rounding over the angle), and the two faces' shares of the surface are clipped
+  independently, so the volume would be off by up to ``1e-16 / sin`` of itself. Those pairs are
+  reported as not done, for the caller's half-space path. None of 100,000 realistic tracking
+  errors (a few degrees) gets there.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-COPLANAR_RTOL = 1e-8
+COPLANAR_RTOL = 1e-12
 """Relative tolerance (of the larger box's largest half-extent) for coplanar faces."""
+
+NEAR_PARALLEL_SIN = 1e-6
+"""A face and a plane closer to parallel than this, and crossing within the face, are left to the
+caller's slower path."""
 
 _BUFFER = 16
 """Vertex slots per polygon. A convex clip adds at most one vertex (4 + 6 = 10); a general step
@@ -77,9 +88,10 @@ def face_halfplanes(half: np.ndarray, normals: np.ndarray, offsets: np.ndarray):
         ``au u + av v <= c`` in the face's coordinates ``u = x[_FACE_U[f]]``,
         ``v = x[_FACE_V[f]]``, and ``facing = n_f . n_g``.
     """
-    au = np.swapaxes(normals[:, :, _FACE_U], 1, 2)
-    av = np.swapaxes(normals[:, :, _FACE_V], 1, 2)
-    facing = np.swapaxes(normals[:, :, _FACE_AXIS], 1, 2) * _FACE_SIGN[None, :, None]
+    by_axis = np.swapaxes(normals, 1, 2)  # (N, 3, 6 planes); indexing it gives C order
+    au = by_axis[:, _FACE_U, :]
+    av = by_axis[:, _FACE_V, :]
+    facing = by_axis[:, _FACE_AXIS, :] * _FACE_SIGN[None, :, None]
     # On face f the coordinate along its axis is s_f h_i, so there n_w x_w = h_i facing.
     c = offsets[:, None, :] - half[:, _FACE_AXIS][:, :, None] * facing
     return au, av, c, facing
@@ -150,7 +162,7 @@ def _clip(x, y, count, au, av, c, width: int) -> int:
     inside = (d <= 0.0) & (slots < count)
     n_in = inside.sum(axis=0)
     cut = (n_in > 0) & (n_in < count)
-    count[n_in == 0] = 0
+    count[(n_in == 0) & (count > 0)] = 0  # emptied; an overflowed polygon keeps its -1
     if not cut.any():
         return width
     safe = np.maximum(count, 1)
@@ -174,10 +186,12 @@ def _clip(x, y, count, au, av, c, width: int) -> int:
     at_exit = out == n_in
     new_x = np.where(keep, gx, np.where(at_exit, ex, kx))
     new_y = np.where(keep, gy, np.where(at_exit, ey, ky))
-    x[: width + 1] = np.where(simple, new_x, x[: width + 1])
-    y[: width + 1] = np.where(simple, new_y, y[: width + 1])
-    count[simple] = n_in[simple] + 2
-    width += 1
+    rows = min(width + 1, x.shape[0])
+    x[:rows] = np.where(simple, new_x[:rows], x[:rows])
+    y[:rows] = np.where(simple, new_y[:rows], y[:rows])
+    new_count = n_in + 2
+    count[simple] = np.where(new_count <= rows, new_count, -1)[simple]
+    width = rows
     general = np.flatnonzero(cut & ~simple)
     if general.size:
         gx, gy, gcount = sutherland_hodgman(
@@ -260,8 +274,8 @@ def intersection_volume(rot: np.ndarray, t: np.ndarray, a: np.ndarray, b: np.nda
         b: (N, 3) float64, B's half side lengths, metres.
 
     Returns:
-        ``(volume (N,) float64 m^3, ok (N,) bool)``. Where ``ok`` is False (a polygon outgrew its
-        buffer through rounding in a degenerate configuration; not expected in practice) the
+        ``(volume (N,) float64 m^3, ok (N,) bool)``. Where ``ok`` is False (a face and a plane
+        nearly parallel, see the module docstring, or a polygon that outgrew its buffer) the
         volume must be computed another way.
     """
     n = rot.shape[0]
@@ -271,12 +285,18 @@ def intersection_volume(rot: np.ndarray, t: np.ndarray, a: np.ndarray, b: np.nda
     na, ca = box_planes(rot_t, -np.einsum("nij,nj->ni", rot_t, t), a)
     au_a, av_a, c_a, facing = face_halfplanes(a, nb, cb)
     au_b, av_b, c_b, _ = face_halfplanes(b, na, ca)
-    # Coplanar faces: a face of A whose four corners lie within tol of a plane of B.
+    # Coplanar: a face of A whose four corners lie within tol of a plane of B.
     tol = COPLANAR_RTOL * np.maximum(a.max(axis=1), b.max(axis=1))
-    spread = np.abs(c_a) + np.abs(au_a) * a[:, _FACE_U, None] + np.abs(av_a) * a[:, _FACE_V, None]
-    flat = spread <= tol[:, None, None]
+    reach_a = np.abs(au_a) * a[:, _FACE_U, None] + np.abs(av_a) * a[:, _FACE_V, None]
+    flat = np.abs(c_a) + reach_a <= tol[:, None, None]
     touching = (flat & (facing < 0)).any(axis=(1, 2))
     drop_b = (flat & (facing > 0)).any(axis=1)  # (N, 6) planes (and faces) of B
+    # Nearly parallel face-plane pairs that cross within a face (of A, or of B: indexed [g, f]).
+    reach_b = np.abs(au_b) * b[:, _FACE_U, None] + np.abs(av_b) * b[:, _FACE_V, None]
+    crosses_a = (reach_a > c_a) & (-reach_a <= c_a)
+    crosses_b = np.swapaxes((reach_b > c_b) & (-reach_b <= c_b), 1, 2)
+    near_parallel = np.hypot(au_a, av_a) <= NEAR_PARALLEL_SIN  # sin of the angle of n_f, n_g
+    ill = (near_parallel & ~flat & (crosses_a | crosses_b)).any(axis=(1, 2)) & ~touching
     c_a = np.where(drop_b[:, None, :], np.inf, c_a)
     hu = np.concatenate([a[:, _FACE_U], b[:, _FACE_U]], axis=1).reshape(-1)
     hv = np.concatenate([a[:, _FACE_V], b[:, _FACE_V]], axis=1).reshape(-1)
@@ -295,4 +315,4 @@ def intersection_volume(rot: np.ndarray, t: np.ndarray, a: np.ndarray, b: np.nda
     vol = ((a[:, _FACE_AXIS] * area_a).sum(axis=1) + (lever_b * area_b).sum(axis=1)) / 3.0
     vol = np.where(touching, 0.0, vol)
     vol = np.clip(vol, 0.0, 8.0 * np.minimum(a.prod(axis=1), b.prod(axis=1)))
-    return vol, ok.reshape(n, 12).all(axis=1)
+    return vol, ok.reshape(n, 12).all(axis=1) & ~ill

@@ -4,7 +4,7 @@ A part box is centred at its part frame's origin, with side lengths ``extents`` 
 part frame's axes, and placed in the camera by its ``camera_from_part`` pose (4, 4).
 
 - :func:`obb_iou`: the exact volume IoU of two oriented boxes, by intersecting their 12
-  half-spaces (scipy's Qhull). The reference implementation; about a millisecond per pair.
+  half-spaces (scipy's Qhull). The reference implementation; about 2 ms per pair.
 - :func:`obb_iou_batch`: the same number for N pairs, fast: disjoint pairs (separating axis test),
   identical boxes and boxes whose relative rotation is a signed permutation are answered in closed
   form; every other pair goes through a vectorised exact clipping (``metrics._box_clip``).
@@ -24,11 +24,11 @@ from metrics import _box_clip
 PERMUTATION_ATOL = 1e-12
 """``R_a^T R_b`` within this (elementwise) of a signed permutation counts as axis-aligned."""
 
-SAT_RTOL = 1e-9
+SAT_RTOL = 1e-12
 """Boxes whose overlap along a separating axis is at most this (relative to the larger box's
 largest half-extent) are disjoint: their intersection has no volume to speak of."""
 
-EMPTY_RTOL = 1e-9
+EMPTY_RTOL = 1e-12
 """Half-space path: an intersection whose inscribed ball has a radius at most this (relative to
 the larger box's largest half-extent) is empty or flat, IoU 0."""
 
@@ -91,7 +91,7 @@ def _halfspace_volume(rot: np.ndarray, t: np.ndarray, half_a: np.ndarray, half_b
     try:
         hs = HalfspaceIntersection(np.hstack([normals, -offsets[:, None]]), res.x[:3])
         return float(ConvexHull(hs.intersections).volume)
-    except QhullError:  # pragma: no cover - guarded by the inscribed-ball test above
+    except QhullError:  # pragma: no cover - a sliver thin enough to defeat Qhull
         return 0.0
 
 
@@ -202,8 +202,13 @@ def obb_iou_batch(
        the intersection a box, computed directly;
     4. every other pair: exact polytope clipping vectorised over pairs (``metrics._box_clip``:
        each face clipped by the other box's planes, volume by the divergence theorem), in chunks
-       of ``chunk`` pairs; a pair it cannot settle (not expected) falls back to :func:`obb_iou`'s
-       half-space intersection.
+       of ``chunk`` pairs. A pair it declines, a face and a plane of the other box within
+       ``1e-6`` rad of parallel and crossing inside the face (ill-conditioned for clipping; none
+       of 100,000 realistic pairs), goes to :func:`obb_iou`'s half-space intersection.
+
+    Checked against exact rational arithmetic (tests): within 1e-12 percentage points on
+    realistic pairs and within 1e-8 on the worst near-degenerate ones. About 50,000 pairs per
+    second on one CPU core, against about 500 for the half-space path alone.
 
     Args:
         poses_a: (N, 4, 4) ``camera_from_part`` of boxes A, metres.

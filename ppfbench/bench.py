@@ -15,8 +15,8 @@ from pathlib import Path
 
 from datasets.config import PM_CATEGORIES, SplitPlan, profile_config
 from datasets.generate import generate
-from ppfbench.executors import local_executor
 from leaderboards.machine import describe_machine, machine_line
+from ppfbench.executors import local_executor
 
 
 def _warm(executor) -> None:

@@ -169,62 +169,106 @@ def evaluate(
     try:
         executor = local_executor(workers)
         summary = run_evaluation(
-            cfg, out, overwrite=overwrite, executor=executor,
-            progress=_progress("evaluate"), workers=workers,
+            cfg,
+            out,
+            overwrite=overwrite,
+            executor=executor,
+            progress=_progress("evaluate"),
+            workers=workers,
         )
     except (EvaluationError, ValueError) as exc:
         fail(str(exc))
     finally:
         if executor is not None:
             executor.shutdown(cancel_futures=True)
-    cols = ["method", "category", "part_name", "rot_err_deg", "trans_err_m", "iou_3d_pct",
-            "acc_5deg5cm", "n_failed", "median_ms"]
+    cols = [
+        "method",
+        "category",
+        "part_name",
+        "rot_err_deg",
+        "trans_err_m",
+        "iou_3d_pct",
+        "acc_5deg5cm",
+        "n_failed",
+        "median_ms",
+    ]
     typer.echo(summary[cols].to_string(index=False, float_format=lambda x: f"{x:.3f}"))
     typer.echo(f"results in {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
 
 
 @app.command()
+def leaderboard(
+    results: Annotated[list[Path], typer.Argument(help="One or more results folders.")],
+    out: Annotated[Path, typer.Option(help="Where the tables and plots go.")],
+) -> None:
+    """Tables in the paper's layouts beside its reported numbers, with plots."""
+    from leaderboards.build import write_leaderboards
+
+    try:
+        written = write_leaderboards(list(results), out)
+    except (ValueError, FileNotFoundError) as exc:
+        fail(str(exc))
+    for path in written:
+        typer.echo(str(path))
+
+
+@app.command()
+def inspect(
+    results: Annotated[Path, typer.Argument(help="A results folder.")],
+    out: Annotated[Path, typer.Option(help="Where the .rrd recordings go.")],
+    worst: Annotated[int, typer.Option(help="Record the K worst videos by rotation error.")] = 3,
+    video: Annotated[str | None, typer.Option(help="Record this video instead.")] = None,
+    method: Annotated[str | None, typer.Option(help="Only this method.")] = None,
+) -> None:
+    """Rerun recordings of failures: point cloud, true and predicted boxes, joint axes, errors."""
+    from leaderboards.recordings import inspect as record
+
+    try:
+        written = record(results, out, worst=worst, video=video, method=method)
+    except (ValueError, FileNotFoundError) as exc:
+        fail(str(exc))
+    for path in written:
+        typer.echo(f"{path}  (open with: rerun {path})")
+
+
+@app.command()
 def reproduce(
     profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
-    data: Annotated[Path, typer.Option(help="Where the stores go.")] = Path("data"),
+    data: Annotated[Path, typer.Option(help="Where stores, results and recordings go.")] = Path(
+        "data"
+    ),
+    out: Annotated[
+        Path | None, typer.Option(help="Leaderboards (default leaderboards/PROFILE).")
+    ] = None,
     workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
 ) -> None:
-    """Run the main job: every stage that exists, on the embedded defaults.
-
-    Today that is generating PM-Videos at the profile (resumed if interrupted), validating the
-    store and summarising it. Evaluation, PPF-Tracker and the leaderboards join as they land.
-    """
-    import time
-
-    from datasets.config import profile_config
-    from datasets.generate import GenerationError, generate
-    from datasets.store import StoreError, open_store
-    from datasets.store_info import summarise
+    """The main job: generate, evaluate every method, write the leaderboards and recordings."""
+    from datasets.generate import GenerationError
+    from datasets.store import StoreError
+    from leaderboards.runner import EvaluationError
     from ppfbench.executors import local_executor
+    from ppfbench.reproduce import reproduce as run_reproduce
 
-    t0 = time.perf_counter()
-    out = data / profile / "pm_videos.zarr"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    typer.echo(f"[1/2] generate PM-Videos ({profile}) -> {out}")
     executor = None
     try:
-        cfg = profile_config(profile)
+        from datasets.config import profile_config
+
+        profile_config(profile)
         executor = local_executor(workers)
-        generate(
-            cfg,
-            out,
-            executor=executor,
-            progress=_progress("pm-videos"),
-            render_threads=1 if executor is not None else 0,
+        run_reproduce(
+            profile,
+            data,
+            out or Path("leaderboards") / profile,
+            executor,
+            workers,
+            progress=_progress,
+            echo=typer.echo,
         )
-        typer.echo("[2/2] validate and summarise")
-        typer.echo(summarise(open_store(out)))
-    except (GenerationError, StoreError, ValueError) as exc:
+    except (GenerationError, StoreError, EvaluationError, ValueError) as exc:
         fail(str(exc))
     finally:
         if executor is not None:
             executor.shutdown(cancel_futures=True)
-    typer.echo(f"done in {time.perf_counter() - t0:.0f} s")
 
 
 def main() -> None:

@@ -92,7 +92,9 @@ def _all_arrays(value, seen=None):
     if isinstance(value, np.ndarray):
         return [value]
     if dataclasses.is_dataclass(value):
-        return [a for f in dataclasses.fields(value) for a in _all_arrays(getattr(value, f.name), seen)]
+        return [
+            a for f in dataclasses.fields(value) for a in _all_arrays(getattr(value, f.name), seen)
+        ]
     if isinstance(value, (tuple, list)):
         return [a for v in value for a in _all_arrays(v, seen)]
     return []
@@ -105,15 +107,31 @@ def test_an_honest_tracker_gets_exactly_the_protocol_fields(tiny_store):
     run_episode(make_tracker("test-spy"), store, vid)
     init, *steps = SEEN["test-spy"]
     assert {f.name for f in dataclasses.fields(init)} == {
-        "category", "part_names", "joints", "intrinsics", "observation", "part_poses",
+        "category",
+        "part_names",
+        "joints",
+        "intrinsics",
+        "observation",
+        "part_poses",
         "part_extents",
     }
     assert {f.name for f in dataclasses.fields(init.joints[0])} == {
-        "name", "type", "parent", "child", "axis_direction", "axis_point",
+        "name",
+        "type",
+        "parent",
+        "child",
+        "axis_direction",
+        "axis_point",
     }
     for obs in [init.observation, *steps]:
         assert type(obs) is Observation
-        assert {f.name for f in dataclasses.fields(obs)} == {"frame", "timestamp", "points", "depth", "mask"}
+        assert {f.name for f in dataclasses.fields(obs)} == {
+            "frame",
+            "timestamp",
+            "points",
+            "depth",
+            "mask",
+        }
         assert not hasattr(obs, "part_labels")
     assert [o.frame for o in steps] == list(range(1, 6))
     # nothing the tracker holds is a ground-truth array, and nothing can be written through
@@ -152,17 +170,23 @@ def test_perturbation_magnitudes_follow_the_protocol():
     rng = np.random.default_rng(0)
     poses = np.tile(np.eye(4), (2000, 1, 1))
     extents = np.ones((2000, 3))
-    s = perturb_initial_state(poses, extents, np.tile([1.0, 0, 0], (500, 1)), np.zeros((500, 3)), rng)
+    s = perturb_initial_state(
+        poses, extents, np.tile([1.0, 0, 0], (500, 1)), np.zeros((500, 3)), rng
+    )
     angles = rotation_error_deg(s.poses[:, :3, :3], poses[:, :3, :3])
     assert angles.mean() == pytest.approx(3 * np.sqrt(2 / np.pi), rel=0.05)  # E|N| x 3 deg
     shifts = np.linalg.norm(s.poses[:, :3, 3], axis=1)
     assert shifts.mean() == pytest.approx(0.02 * np.sqrt(2 / np.pi), rel=0.05)
     factors = s.extents[:, 0]
-    assert np.allclose(s.extents, factors[:, None]) and factors.min() >= 0.8 and factors.max() <= 1.2
+    assert (
+        np.allclose(s.extents, factors[:, None]) and factors.min() >= 0.8 and factors.max() <= 1.2
+    )
     assert factors.std() == pytest.approx(0.05, rel=0.1)
     tilt = np.rad2deg(np.arccos(np.clip(s.axis_directions[:, 0], -1, 1)))
     assert tilt.mean() == pytest.approx(3 * np.sqrt(2 / np.pi), rel=0.1)
-    assert np.linalg.norm(s.axis_points, axis=1).mean() == pytest.approx(0.01 * np.sqrt(2 / np.pi), rel=0.1)
+    assert np.linalg.norm(s.axis_points, axis=1).mean() == pytest.approx(
+        0.01 * np.sqrt(2 / np.pi), rel=0.1
+    )
 
 
 def test_failures_are_recorded_and_the_run_goes_on(tiny_store, tmp_path):
@@ -170,9 +194,15 @@ def test_failures_are_recorded_and_the_run_goes_on(tiny_store, tmp_path):
     cfg = EvalConfig(store=str(tiny_store), methods=methods)
     summary = evaluate(cfg, tmp_path / "res")
     failures = pd.read_csv(tmp_path / "res" / "failures.csv")
-    reasons = dict(zip(failures["method"] + "|" + failures["video"], failures["reason"], strict=True))
+    reasons = dict(
+        zip(failures["method"] + "|" + failures["video"], failures["reason"], strict=True)
+    )
     assert len(failures) == 4 * 2  # four failing methods x two test videos
-    assert all("AttributeError" in r and "part_labels" in r for k, r in reasons.items() if k.startswith("test-cheater"))
+    assert all(
+        "AttributeError" in r and "part_labels" in r
+        for k, r in reasons.items()
+        if k.startswith("test-cheater")
+    )
     assert all("boom at frame 2" in r for k, r in reasons.items() if k.startswith("test-raiser"))
     assert all("NaN" in r for k, r in reasons.items() if k.startswith("test-nan"))
     assert all("orthonormal" in r for k, r in reasons.items() if k.startswith("test-skewed"))
@@ -192,7 +222,9 @@ def test_static_scores_its_initial_state_against_every_frame(tiny_store, tmp_pat
     gt = store.ground_truth(vid)["poses"][:]
     mine = rows[(rows["video"] == vid)].sort_values(["frame", "part"])
     assert mine["frame"].min() == 1  # frame 0 is not scored
-    expected = rotation_error_deg(np.broadcast_to(init.poses[:, :3, :3], gt[1:, :, :3, :3].shape), gt[1:, :, :3, :3])
+    expected = rotation_error_deg(
+        np.broadcast_to(init.poses[:, :3, :3], gt[1:, :, :3, :3].shape), gt[1:, :, :3, :3]
+    )
     np.testing.assert_allclose(mine["rot_err_deg"].to_numpy(), expected.ravel(), atol=1e-9)
     assert (mine["step_ms"] >= 0).all()
     run = json.loads((tmp_path / "res" / "run.json").read_text())
@@ -211,7 +243,9 @@ def test_results_resume_and_refuse_another_configuration(tiny_store, tmp_path):
     assert keep.stat().st_mtime_ns == stamp and redo.exists()
     with pytest.raises(EvaluationError, match="different configuration; pass --overwrite"):
         evaluate(EvalConfig(store=str(tiny_store), methods=("static",), frame_stride=2), out)
-    evaluate(EvalConfig(store=str(tiny_store), methods=("static",), frame_stride=2), out, overwrite=True)
+    evaluate(
+        EvalConfig(store=str(tiny_store), methods=("static",), frame_stride=2), out, overwrite=True
+    )
     rows = pd.read_parquet(out / "per_frame.parquet")
     assert sorted(rows["frame"].unique()) == [2, 4]
 
@@ -220,7 +254,9 @@ def test_bad_requests(tiny_store, tmp_path):
     with pytest.raises(EvaluationError, match="unknown method 'nope'; known: .*icp.*static"):
         evaluate(EvalConfig(store=str(tiny_store), methods=("nope",)), tmp_path / "r")
     with pytest.raises(EvaluationError, match="unknown split"):
-        evaluate(EvalConfig(store=str(tiny_store), methods=("static",), split="val"), tmp_path / "r")
+        evaluate(
+            EvalConfig(store=str(tiny_store), methods=("static",), split="val"), tmp_path / "r"
+        )
     with pytest.raises(EvaluationError, match="does not exist"):
         evaluate(EvalConfig(store=str(tmp_path / "none.zarr"), methods=("static",)), tmp_path / "r")
     assert not (tmp_path / "r").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -44,14 +45,14 @@ def _batch1(pa, ea, pb, eb) -> float:
 
 
 def _clip_iou(pa, ea, pb, eb) -> np.ndarray:
-    """IoU through the vectorised clipping alone, whatever the fast paths would do."""
+    """IoU through the vectorised clipping alone, whatever the fast paths would do; NaN where
+    the clipping declines (nearly parallel faces, left to the half-space path)."""
     pa, pb = np.atleast_3d(pa).reshape(-1, 4, 4), np.atleast_3d(pb).reshape(-1, 4, 4)
     ea, eb = np.asarray(ea, float).reshape(-1, 3), np.asarray(eb, float).reshape(-1, 3)
     rot, t = box_iou._relative(pa, pb)
     vol, ok = _box_clip.intersection_volume(rot, t, ea / 2, eb / 2)
-    assert ok.all()
     va, vb = ea.prod(axis=1), eb.prod(axis=1)
-    return 100.0 * vol / (va + vb - vol)
+    return np.where(ok, 100.0 * vol / (va + vb - vol), np.nan)
 
 
 SIGNED_PERMUTATIONS = [
@@ -148,6 +149,129 @@ def test_monte_carlo_agreement_on_random_pairs():
     np.testing.assert_allclose(exact, reference, atol=1e-9)
 
 
+# ---------------------------------------------------------------- an exact rational oracle
+
+
+def _exact_intersection_volume(rot: np.ndarray, t: np.ndarray, ea, eb) -> float:
+    """Volume of ``[-ea/2, ea/2] ∩ (rot, t, eb)`` in exact rational arithmetic.
+
+    The float inputs are taken exactly (``Fraction(float)``); B is the parallelepiped spanned by
+    ``rot``'s columns, its face planes from its corners. Each face of either solid is clipped by
+    the other's half-spaces, and the volume is ``sum_f p_f . S_f / 3`` with ``S_f`` the face's
+    vector area. A face of B lying exactly in a face plane of A with the same orientation is
+    skipped (that part of the surface is A's face). No rounding anywhere.
+    """
+
+    def dot(p, q):
+        return p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+
+    def cross(p, q):
+        return [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]]
+
+    def solid(rot, centre, ext):
+        r = [[Fraction(float(rot[i][j])) for j in range(3)] for i in range(3)]
+        c = [Fraction(float(v)) for v in centre]
+        h = [Fraction(float(v)) / 2 for v in ext]
+        faces, planes = [], []
+        for ax in range(3):
+            u, v = (ax + 1) % 3, (ax + 2) % 3
+            for s in (1, -1):
+                quad = []
+                for su, sv in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+                    sign = [0, 0, 0]
+                    sign[ax], sign[u], sign[v] = s, su, sv
+                    quad.append(
+                        [c[i] + sum(sign[j] * h[j] * r[i][j] for j in range(3)) for i in range(3)]
+                    )
+                e1 = [quad[1][i] - quad[0][i] for i in range(3)]
+                e2 = [quad[2][i] - quad[1][i] for i in range(3)]
+                n = cross(e1, e2)
+                off = dot(n, quad[0])
+                if dot(n, c) > off:  # orient outwards (and the polygon with it)
+                    n, off, quad = [-x for x in n], -off, quad[::-1]
+                faces.append(quad)
+                planes.append((n, off))
+        return faces, planes
+
+    def clip(poly, n, off):
+        out = []
+        for i, p in enumerate(poly):
+            q = poly[(i + 1) % len(poly)]
+            dp, dq = dot(n, p) - off, dot(n, q) - off
+            if dp <= 0:
+                out.append(p)
+            if (dp <= 0) != (dq <= 0):
+                f = dp / (dp - dq)
+                out.append([p[k] + f * (q[k] - p[k]) for k in range(3)])
+        return out
+
+    def same_plane(p, q):
+        (n1, c1), (n2, c2) = p, q
+        if any(x != 0 for x in cross(n1, n2)) or dot(n1, n2) <= 0:
+            return False
+        return c2 * dot(n1, n1) == c1 * dot(n2, n1)
+
+    def term(poly):
+        if len(poly) < 3:
+            return Fraction(0)
+        area = [Fraction(0)] * 3
+        for i, p in enumerate(poly):
+            area = [x + y for x, y in zip(area, cross(p, poly[(i + 1) % len(poly)]), strict=True)]
+        return dot(poly[0], area) / 2
+
+    faces_a, planes_a = solid(np.eye(3), np.zeros(3), ea)
+    faces_b, planes_b = solid(rot, t, eb)
+    total = Fraction(0)
+    for faces, other, own, skip_coplanar in (
+        (faces_a, planes_b, planes_a, False),
+        (faces_b, planes_a, planes_b, True),
+    ):
+        for face, plane in zip(faces, own, strict=True):
+            if skip_coplanar and any(same_plane(plane, pa) for pa in planes_a):
+                continue
+            poly = face
+            for n, off in other:
+                poly = clip(poly, n, off) if poly else poly
+            total += term(poly)
+    return float(total / 3)
+
+
+def test_exact_rational_oracle_on_hard_configurations():
+    """Nearly parallel faces (the clipping path's ill-conditioned case, sent to the half-space
+    path), coplanar and touching faces, tiny rotations and general pairs, against exact
+    rational arithmetic."""
+    rng = np.random.default_rng(11)
+    cases = []
+    for angle in [0.0, 1e-13, 1e-10, 1e-8, 1e-6, 1e-4, 0.05, 1.0]:
+        for kind in ("generic axis", "near coordinate axis", "shifted"):
+            ea = rng.uniform(0.05, 0.5, 3)
+            eb = ea.copy() if kind != "shifted" else ea * rng.uniform(0.9, 1.1, 3)
+            axis = rng.normal(size=3)
+            if kind == "near coordinate axis":
+                axis = np.eye(3)[rng.integers(3)] + 1e-7 * rng.normal(size=3)
+            offset = rng.normal(size=3) * (1e-7 if kind != "shifted" else 0.02)
+            cases.append((_axis_angle(axis, angle), offset, ea, eb))
+    # Coplanar tops with a turn about z, and the same boxes stacked (touching).
+    ea, eb = np.array([0.3, 0.2, 0.1]), np.array([0.25, 0.3, 0.1])
+    cases.append((_axis_angle([0.0, 0.0, 1.0], 0.3), np.array([0.01, 0.0, 0.0]), ea, eb))
+    cases.append((_axis_angle([0.0, 0.0, 1.0], 0.3), np.array([0.01, 0.0, 0.1]), ea, eb))
+    frame = _pose(_axis_angle([0.3, 0.1, 0.9], 0.7), [0.1, 0.2, 0.9])
+    declined = 0
+    for rot, offset, ea, eb in cases:
+        exact_vol = _exact_intersection_volume(rot, offset, ea, eb)
+        va, vb = ea.prod(), eb.prod()
+        exact = 100.0 * exact_vol / (va + vb - exact_vol)
+        a, b = frame, frame @ _pose(rot, offset)
+        assert _batch1(_pose(), ea, _pose(rot, offset), eb) == pytest.approx(exact, abs=1e-8)
+        assert obb_iou(_pose(), ea, _pose(rot, offset), eb) == pytest.approx(exact, abs=1e-8)
+        clipped = _clip_iou(_pose(), ea, _pose(rot, offset), eb)[0]
+        declined += int(np.isnan(clipped))
+        assert np.isnan(clipped) or clipped == pytest.approx(exact, abs=1e-8)
+        # Under a common pose, rounding of the composition adds its own ~1e-16 to the input.
+        assert _batch1(a, ea, b, eb) == pytest.approx(exact, abs=1e-6)
+    assert declined >= 2  # the half-space fallback was exercised
+
+
 # ---------------------------------------------------------------- each path of the batch
 
 
@@ -221,6 +345,23 @@ def test_general_sutherland_hodgman_step_survives_a_broken_inside_run():
     width2 = _box_clip._clip(x2, y2, count2, np.ones(1), np.zeros(1), np.zeros(1), len(xs))
     area2 = _box_clip._polygon_area(x2[:width2], y2[:width2], count2)
     assert area2[0] == pytest.approx(2.0, abs=1e-12)
+
+
+def test_overflowing_polygons_are_flagged_not_dropped():
+    """A polygon that outgrows its buffer (possible only through rounding) is marked -1, stays
+    marked through later clips, and makes its pair fall back."""
+    buf = 6
+    # A non-convex zigzag of 6 vertices alternately either side of y = 0: the general step
+    # emits 3 inside vertices and 6 crossings, more than the buffer holds.
+    xs = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    ys = [-1.0, 1.0, -1.0, 1.0, -1.0, 1.0]
+    x, y = np.zeros((buf, 1)), np.zeros((buf, 1))
+    x[:, 0], y[:, 0] = xs, ys
+    count = np.array([buf])
+    _box_clip._clip(x, y, count, np.zeros(1), np.ones(1), np.zeros(1), buf)
+    assert count[0] == -1
+    _box_clip._clip(x, y, count, np.ones(1), np.zeros(1), np.full(1, 2.5), buf)
+    assert count[0] == -1
 
 
 def test_bad_inputs_are_refused():
@@ -356,5 +497,7 @@ def test_property_batched_paths_equal_the_halfspace_path(pair):
     a, ea, b, eb = pair
     reference = obb_iou(a, ea, b, eb)
     assert _batch1(a, ea, b, eb) == pytest.approx(reference, abs=1e-9)
-    # The clipping path on its own, also where a fast path would have answered.
-    assert _clip_iou(a, ea, b, eb)[0] == pytest.approx(reference, abs=1e-9)
+    # The clipping path on its own, also where a fast path would have answered (unless it
+    # declines a nearly parallel pair, which the batch sends to the half-space path).
+    clipped = _clip_iou(a, ea, b, eb)[0]
+    assert np.isnan(clipped) or clipped == pytest.approx(reference, abs=1e-9)

@@ -1,0 +1,80 @@
+"""Adding a method: our registry, and a third-party tracker found through its entry point."""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+
+import pytest
+
+from baselines.protocol import Tracker
+from baselines.registry import UnknownMethodError, available, make_tracker
+
+PLUGIN = '''
+from typing import ClassVar
+
+from baselines.protocol import PartEstimates
+
+
+class HoldStill:
+    """A third-party tracker in one file: keeps the initial state."""
+
+    name: ClassVar[str] = "hold-still"
+    uses: ClassVar[frozenset[str]] = frozenset()
+
+    def reset(self, init):
+        self._est = PartEstimates(init.part_poses.copy(), init.part_extents.copy())
+
+    def step(self, obs):
+        return self._est
+'''
+
+
+@pytest.fixture
+def plugin_on_path(tmp_path, monkeypatch):
+    """An installed distribution with a ``ppfbench.trackers`` entry point, as pip would leave it."""
+    (tmp_path / "hold_still_plugin.py").write_text(PLUGIN)
+    dist = tmp_path / "hold_still_plugin-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: hold-still-plugin\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(
+        textwrap.dedent(
+            """
+            [ppfbench.trackers]
+            hold-still = hold_still_plugin:HoldStill
+            """
+        )
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield
+    sys.modules.pop("hold_still_plugin", None)
+
+
+def test_builtin_methods_are_registered():
+    names = available()
+    assert {"static", "icp", "icp-oracle-seg"} <= set(names)
+    tracker = make_tracker("icp-oracle-seg")
+    assert isinstance(tracker, Tracker)
+    assert tracker.uses == frozenset({"part_labels"})
+    assert make_tracker("icp").uses == frozenset()
+
+
+def test_a_third_party_tracker_is_found_by_its_entry_point(plugin_on_path, tiny_store, tmp_path):
+    assert "hold-still" in available()
+    tracker = make_tracker("hold-still")
+    assert type(tracker).__name__ == "HoldStill"
+    from leaderboards.runner import EvalConfig, evaluate
+
+    summary = evaluate(
+        EvalConfig(store=str(tiny_store), methods=("hold-still", "static")), tmp_path / "r"
+    )
+    a = summary[summary["method"] == "hold-still"]["rot_err_deg"].to_numpy()
+    b = summary[summary["method"] == "static"]["rot_err_deg"].to_numpy()
+    assert (a == b).all()  # the same initial state, held
+
+
+def test_unknown_method_lists_the_known_ones():
+    with pytest.raises(
+        UnknownMethodError, match="unknown method 'nope'; known: .*icp, icp-oracle-seg"
+    ):
+        make_tracker("nope")
