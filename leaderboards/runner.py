@@ -161,6 +161,7 @@ def evaluate(
     executor: Executor | None = None,
     progress: Callable[[Iterable, int], Iterable] | None = None,
     workers: int = 1,
+    command: str | None = None,
 ) -> pd.DataFrame:
     """Run (or finish) an evaluation; returns the summary table.
 
@@ -171,6 +172,7 @@ def evaluate(
         executor: runs the jobs (``None``: in this process).
         progress: wraps the iterator of finished jobs; gets (iterable, total).
         workers: recorded in run.json.
+        command: the command line that asked for the run, recorded in run.json.
 
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
@@ -197,10 +199,12 @@ def evaluate(
         finished = progress(finished, len(todo))
     for _ in finished:
         pass
-    return finalise(out, cfg, jobs, workers)
+    return finalise(out, cfg, jobs, workers, command)
 
 
-def finalise(out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int) -> pd.DataFrame:
+def finalise(
+    out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int, command: str | None = None
+) -> pd.DataFrame:
     """Concatenate the per-video files and write the run's tables and record."""
     frames, failures = [], []
     for job in jobs:
@@ -216,7 +220,10 @@ def finalise(out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int) -> p
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)
     video_meta = {v.video_id: v.attrs for v in store.videos(split=cfg.split)}
-    summary = summarise(per_frame, failures_df, video_meta, list(cfg.methods))
+    privileged = {m: bool(make_tracker(m).uses) for m in cfg.methods}
+    summary = summarise(
+        per_frame, failures_df, video_meta, list(cfg.methods), privileged, store.attrs["dataset"]
+    )
     write_parquet(out / "per_frame.parquet", per_frame)
     write_csv(out / "summary.csv", summary)
     write_csv(out / "failures.csv", failures_df)
@@ -225,6 +232,7 @@ def finalise(out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int) -> p
         out / "run.json",
         {
             "config": to_dict(cfg),
+            "command": command,
             "store_attrs": store_attrs,
             "n_jobs": len(jobs),
             "n_failed": len(failures),

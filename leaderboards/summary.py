@@ -45,6 +45,8 @@ def summarise(
     failures: pd.DataFrame,
     video_meta: dict[str, dict],
     methods: list[str],
+    privileged: dict[str, bool],
+    dataset: str,
 ) -> pd.DataFrame:
     """One row per method x dataset x category x part, in method order then table order.
 
@@ -53,6 +55,9 @@ def summarise(
         failures: method, video, reason of every failed video.
         video_meta: video id -> its store attributes (category, parts), for failed-only cells.
         methods: method order.
+        privileged: method -> whether it declares privileged inputs (also for a method that
+            failed on every video, which has no per-frame rows to say so).
+        dataset: the store's dataset name.
     """
     rows = []
     categories = sorted({m["category"] for m in video_meta.values()})
@@ -74,8 +79,8 @@ def summarise(
                 pv = per_video[per_video["part"] == k] if len(per_video) else per_video
                 row = {
                     "method": method,
-                    "privileged": bool(g["privileged"].iloc[0]) if len(g) else False,
-                    "dataset": g["dataset"].iloc[0] if len(g) else "",
+                    "privileged": privileged[method],
+                    "dataset": dataset,
                     "category": category,
                     "part": k,
                     "part_name": part_name,

@@ -31,6 +31,13 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+def _command_line() -> str:
+    """The command as the user typed it (program name without its directory)."""
+    import shlex
+
+    return shlex.join(["ppfbench", *sys.argv[1:]])
+
+
 def _progress(desc: str):
     from tqdm import tqdm
 
@@ -175,6 +182,7 @@ def evaluate(
             executor=executor,
             progress=_progress("evaluate"),
             workers=workers,
+            command=_command_line(),
         )
     except (EvaluationError, ValueError) as exc:
         fail(str(exc))
