@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import shutil
 from collections.abc import Callable, Iterable
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -20,6 +20,7 @@ import zarr
 
 from datasets.config import GeneratorConfig
 from datasets.config_io import to_dict, to_json
+from datasets.jobs import run_jobs
 from datasets.partnet_loader import PartNetError, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
@@ -207,15 +208,7 @@ def generate(
     clear_partial(out)
     done = completed_videos(out)
     todo = [j for j in jobs if j.video_id not in done]
-    if executor is None:
-        finished: Iterable = (run_video_job(j) for j in todo)
-    else:
-        futures = [executor.submit(run_video_job, j) for j in todo]
-        finished = (f.result() for f in as_completed(futures))
-    if progress is not None:
-        finished = progress(finished, len(todo))
-    for _ in finished:
-        pass
+    run_jobs(run_video_job, todo, executor, progress)
     root.attrs["complete"] = True
     return {"planned": len(jobs), "written": len(todo), "skipped": len(jobs) - len(todo)}
 

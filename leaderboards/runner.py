@@ -12,7 +12,7 @@ import json
 import shutil
 import traceback
 from collections.abc import Callable, Iterable
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +20,7 @@ import pandas as pd
 
 from baselines.registry import UnknownMethodError, available, make_tracker
 from datasets.config_io import to_dict, to_json
+from datasets.jobs import run_jobs
 from datasets.store import StoreError, open_store
 from leaderboards.episode import run_episode
 from leaderboards.provenance import provenance
@@ -190,15 +191,7 @@ def evaluate(
         for vid in videos
     ]
     todo = [j for j in jobs if not _finished(out, j)]
-    if executor is None:
-        finished: Iterable = (run_eval_job(j) for j in todo)
-    else:
-        futures = [executor.submit(run_eval_job, j) for j in todo]
-        finished = (f.result() for f in as_completed(futures))
-    if progress is not None:
-        finished = progress(finished, len(todo))
-    for _ in finished:
-        pass
+    run_jobs(run_eval_job, todo, executor, progress)
     return finalise(out, cfg, jobs, workers, command)
 
 

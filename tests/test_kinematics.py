@@ -11,22 +11,9 @@ from datasets.kinematics import SapienKinematics
 from datasets.partnet_loader import load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import CATEGORIES, make_object
+from tests.geometry import axis_angle as _axis_angle
+from tests.geometry import rpy as _rpy
 from tests.urdf_fixtures import write_chain_model
-
-
-def _rpy(r: float, p: float, y: float) -> np.ndarray:
-    """URDF fixed-axis roll-pitch-yaw, written out: Rz(y) @ Ry(p) @ Rx(r)."""
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rotation about a unit axis (Rodrigues, written out for an independent check)."""
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
 
 
 def urdf_fk(urdf_text: str, qpos: dict[str, float]) -> dict[str, np.ndarray]:

@@ -11,6 +11,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from metrics import _box_clip, aabb_iou_legacy, box_iou, obb_iou, obb_iou_batch
+from tests.geometry import axis_angle as _axis_angle
+from tests.geometry import pose as _pose
 
 PROPERTY = settings(
     max_examples=120,
@@ -19,21 +21,6 @@ PROPERTY = settings(
     database=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
-
-
-def _axis_angle(axis, angle: float) -> np.ndarray:
-    """Rotation about a unit axis (Rodrigues, written out for an independent check)."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
-
-
-def _pose(rot=None, t=(0.0, 0.0, 0.0)) -> np.ndarray:
-    pose = np.eye(4)
-    if rot is not None:
-        pose[:3, :3] = rot
-    pose[:3, 3] = t
-    return pose
 
 
 def _batch1(pa, ea, pb, eb) -> float:

@@ -6,21 +6,8 @@ import numpy as np
 import pytest
 
 from metrics import joint_motion, joint_state_error, joint_state_from_poses
-
-
-def _axis_angle(axis, angle: float) -> np.ndarray:
-    """Rotation about a unit axis (Rodrigues, written out for an independent check)."""
-    axis = np.asarray(axis, float) / np.linalg.norm(axis)
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
-
-
-def _pose(rot=None, t=(0.0, 0.0, 0.0)) -> np.ndarray:
-    pose = np.eye(4)
-    if rot is not None:
-        pose[:3, :3] = rot
-    pose[:3, 3] = t
-    return pose
+from tests.geometry import axis_angle as _axis_angle
+from tests.geometry import pose as _pose
 
 
 def _random_pose(rng: np.random.Generator, scale: float = 1.0) -> np.ndarray:
