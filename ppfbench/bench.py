@@ -4,19 +4,32 @@ Generation: for each PM-Videos category, a store of four videos (two per worker 
 two workers) is generated from scratch with a warm process pool; frames per second counts every
 frame written (kinematics, ray casting, sampling, compression and writing together) over the
 wall time of the whole ``generate`` call.
+
+Metrics: every error function on 100,000 realistic frame-parts in this process.
+
+Trackers: each baseline on two test videos per category, in a fresh process of its own (one
+method at a time, nothing else competing for the cores): median and 95th-percentile ms per
+``step`` and the process's peak resident memory.
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import numpy as np
 
 from datasets.config import PM_CATEGORIES, SplitPlan, profile_config
 from datasets.generate import generate
 from leaderboards.machine import describe_machine, machine_line
+from metrics.bench import bench_metrics
 from ppfbench.executors import local_executor
+
+TRACKERS = ("static", "icp", "icp/point-to-plane", "icp-oracle-seg")
 
 
 def _warm(executor) -> None:
@@ -72,12 +85,64 @@ def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
     return rows
 
 
+def _track_one(args: tuple[str, str, str]) -> dict:
+    """In a fresh process: one method on every test video of a store; times and peak memory."""
+    import resource
+
+    from baselines.registry import make_tracker
+    from datasets.store import open_store
+    from leaderboards.episode import run_episode
+    from metrics import timing_summary
+
+    store_path, method, _ = args
+    store = open_store(store_path)
+    step_ns = []
+    for info in store.videos(split="test"):
+        result = run_episode(make_tracker(method), store, info.video_id)
+        step_ns.append((info.attrs["category"], result.step_ns[1:]))
+    by_category = {}
+    for category in sorted({c for c, _ in step_ns}):
+        ns = np.concatenate([s for c, s in step_ns if c == category])
+        by_category[category] = timing_summary(ns)
+    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return {"method": method, "categories": by_category, "peak_rss_mib": round(peak_mib, 1)}
+
+
+def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
+    """Per method and category: median and p95 ms per step, peak memory (one process each,
+    one method at a time, so nothing else competes for the cores)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        store = Path(tmp) / "bench.zarr"
+        cfg = profile_config("quick", train=SplitPlan(0, 1, frames), test=SplitPlan(2, 1, frames))
+        generate(cfg, store)
+        rows = []
+        ctx = multiprocessing.get_context("spawn")
+        for method in methods:
+            with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+                rows.append(pool.submit(_track_one, (str(store), method, "")).result())
+    for row in rows:
+        for category, t in row["categories"].items():
+            print(
+                f"  {row['method']:<20} {category:<12} median {t['median_ms']:7.1f} ms  "
+                f"p95 {t['p95_ms']:7.1f} ms  peak {row['peak_rss_mib']:.0f} MiB"
+            )
+    return rows
+
+
 def run_bench(out: Path, frames: int = 60, workers: int = 2) -> dict:
     """Run every benchmark, print a table and write ``out/bench.json``."""
     machine = describe_machine()
     print(f"machine: {machine_line(machine)}")
     print(f"generation (PM-Videos, 640x480 ray casting, {workers} workers):")
     result = {"machine": machine, "generation": bench_generation(frames, workers)}
+    print("metrics (100,000 frame-parts, one process):")
+    result["metrics"] = bench_metrics(100_000)
+    for key, value in result["metrics"].items():
+        if isinstance(value, dict):
+            rate = value["frame_parts_per_second"]
+            print(f"  {key:<22} {value['seconds']:7.3f} s  {rate:12,.0f} frame-parts/s")
+    print(f"trackers (PM-Videos, 2 test videos per category, {frames} frames, one process each):")
+    result["trackers"] = bench_trackers(TRACKERS, frames)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"written {out / 'bench.json'}")

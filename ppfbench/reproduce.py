@@ -40,7 +40,7 @@ def reproduce(
     def stage(i: int, text: str) -> None:
         echo(f"[{i}/{stages}] {text}  (elapsed {time.perf_counter() - t0:.0f} s)")
 
-    store.parent.mkdir(parents=True, exist_ok=True)
+    results.parent.mkdir(parents=True, exist_ok=True)
     stage(1, f"generate PM-Videos ({profile}) -> {store}")
     generate(
         profile_config(profile),
