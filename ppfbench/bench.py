@@ -129,7 +129,7 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
     return rows
 
 
-def run_bench(out: Path, frames: int = 60, workers: int = 2) -> dict:
+def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     """Run every benchmark, print a table and write ``out/bench.json``."""
     machine = describe_machine()
     print(f"machine: {machine_line(machine)}")

@@ -142,7 +142,7 @@ def bench(
     out: Annotated[Path, typer.Option(help="Where to write the JSON figures.")] = Path(
         "leaderboards/bench"
     ),
-    frames: Annotated[int, typer.Option(help="Frames per benchmark video.")] = 60,
+    frames: Annotated[int, typer.Option(help="Frames per benchmark video (paper: 100).")] = 100,
     workers: Annotated[int, typer.Option(help="Worker processes for the throughput run.")] = 2,
 ) -> None:
     """Measure generation throughput (frames per second per category) on this machine."""
