@@ -21,6 +21,7 @@ import zarr
 from datasets.config import GeneratorConfig
 from datasets.config_io import to_dict, to_json
 from datasets.jobs import run_jobs
+from datasets.lock import LockedError, exclusive
 from datasets.partnet_loader import PartNetError, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
@@ -184,6 +185,14 @@ def generate(
     """
     out = Path(out)
     check_request(cfg, out)
+    try:
+        with exclusive(out, "generation"):
+            return _generate_locked(cfg, out, overwrite, executor, progress, render_threads)
+    except LockedError as exc:
+        raise GenerationError(str(exc)) from None
+
+
+def _generate_locked(cfg, out, overwrite, executor, progress, render_threads) -> dict:
     splits, jobs = plan_jobs(cfg, out, render_threads)
     if out.exists() and overwrite:
         shutil.rmtree(out)

@@ -21,6 +21,7 @@ import pandas as pd
 from baselines.registry import UnknownMethodError, available, make_tracker
 from datasets.config_io import to_dict, to_json
 from datasets.jobs import run_jobs
+from datasets.lock import LockedError, exclusive
 from datasets.store import StoreError, open_store
 from leaderboards.episode import run_episode
 from leaderboards.provenance import provenance
@@ -184,6 +185,16 @@ def evaluate(
         raise EvaluationError(f"{out} exists and is not a directory")
     if not out.resolve().parent.is_dir():
         raise EvaluationError(f"cannot write {out}: {out.resolve().parent} is not a directory")
+    try:
+        with exclusive(out, "evaluation"):
+            return _evaluate_locked(
+                cfg, out, videos, overwrite, executor, progress, workers, command
+            )
+    except LockedError as exc:
+        raise EvaluationError(str(exc)) from None
+
+
+def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command):
     _prepare_out(out, cfg, overwrite)
     jobs = [
         EvalJob(cfg.store, vid, method, str(out), cfg.frame_stride)

@@ -38,6 +38,18 @@ def _command_line() -> str:
     return shlex.join(["ppfbench", *sys.argv[1:]])
 
 
+def _start_executor(kind: str, workers: int, address: str | None):
+    """The executor of ``--executor``/``--workers``/``--address``, or exit with a sentence."""
+    from ppfbench.executors import make_executor
+
+    try:
+        return make_executor(kind, workers, address)
+    except ValueError as exc:
+        fail(str(exc))
+    except (ConnectionError, RuntimeError, TimeoutError) as exc:
+        fail(f"cannot start the {kind} executor: {' '.join(str(exc).split())[:300]}")
+
+
 def _progress(desc: str):
     from tqdm import tqdm
 
@@ -55,7 +67,13 @@ def generate_pm_videos(
     categories: Annotated[
         str | None, typer.Option(help="Comma-separated categories (default: all five).")
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
+    executor_kind: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
+    ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing store.")] = False,
     renderer: Annotated[
         str, typer.Option(help="raycast (default) or sapien (needs Vulkan).")
@@ -72,8 +90,7 @@ def generate_pm_videos(
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
     from datasets.config import profile_config
-    from datasets.generate import GenerationError, generate
-    from ppfbench.executors import local_executor
+    from datasets.generate import GenerationError, check_request, generate
 
     overrides: dict = {"seed": seed, "renderer": renderer}
     if categories:
@@ -86,9 +103,10 @@ def generate_pm_videos(
         overrides["partnet_ids"] = tuple(i.strip() for i in (ids or "").split(",") if i.strip())
     try:
         cfg = profile_config(profile, **overrides)
-        executor = local_executor(workers)
-    except ValueError as exc:
+        check_request(cfg, out)  # before an executor (perhaps a Ray cluster) is started
+    except (ValueError, GenerationError) as exc:
         fail(str(exc))
+    executor = _start_executor(executor_kind, workers, address)
     try:
         result = generate(
             cfg,
@@ -158,13 +176,18 @@ def evaluate(
     out: Annotated[Path, typer.Option(help="The results folder.")],
     split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
     frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
-    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
+    executor_kind: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
+    ] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing results folder.")] = False,
 ) -> None:
     """Run trackers over every video of a split and score them (docs/RESULTS.md)."""
-    from leaderboards.runner import EvalConfig, EvaluationError
+    from leaderboards.runner import EvalConfig, EvaluationError, check_request
     from leaderboards.runner import evaluate as run_evaluation
-    from ppfbench.executors import local_executor
 
     cfg = EvalConfig(
         store=str(data.resolve()),
@@ -174,7 +197,8 @@ def evaluate(
     )
     executor = None
     try:
-        executor = local_executor(workers)
+        check_request(cfg)  # before an executor (perhaps a Ray cluster) is started
+        executor = _start_executor(executor_kind, workers, address)
         summary = run_evaluation(
             cfg,
             out,
@@ -248,13 +272,18 @@ def reproduce(
     out: Annotated[
         Path | None, typer.Option(help="Leaderboards (default leaderboards/PROFILE).")
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes.")] = 2,
+    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
+    executor_kind: Annotated[
+        str, typer.Option("--executor", help="local (a process pool) or ray.")
+    ] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
+    ] = None,
 ) -> None:
     """The main job: generate, evaluate every method, write the leaderboards and recordings."""
     from datasets.generate import GenerationError
     from datasets.store import StoreError
     from leaderboards.runner import EvaluationError
-    from ppfbench.executors import local_executor
     from ppfbench.reproduce import reproduce as run_reproduce
 
     executor = None
@@ -262,7 +291,7 @@ def reproduce(
         from datasets.config import profile_config
 
         profile_config(profile)
-        executor = local_executor(workers)
+        executor = _start_executor(executor_kind, workers, address)
         run_reproduce(
             profile,
             data,

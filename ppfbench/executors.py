@@ -1,12 +1,20 @@
-"""Executors for generation and evaluation jobs (the ``concurrent.futures.Executor`` seam)."""
+"""Executors for generation and evaluation jobs (the ``concurrent.futures.Executor`` seam).
+
+Generators, training-data preparation and the harness take an executor from their caller and
+never know which one runs their jobs: ``None`` (this process), a local process pool
+(:func:`local_executor`), or a Ray cluster (:class:`RayExecutor`). Every worker runs one job at a
+time with one thread for numpy's BLAS and for torch.
+"""
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+EXECUTORS = ("local", "ray")
 
 
 def _single_threaded_worker() -> None:
@@ -36,3 +44,76 @@ def local_executor(workers: int) -> Executor | None:
         mp_context=multiprocessing.get_context("spawn"),
         initializer=_single_threaded_worker,
     )
+
+
+class RayExecutor(Executor):
+    """Jobs as Ray tasks, one CPU each, retried when their worker dies.
+
+    Args:
+        address: an existing cluster (``"auto"``, ``"ray://host:10001"`` or ``"host:6379"``);
+            ``None`` starts a local one on this machine, stopped again by :meth:`shutdown`.
+        num_cpus: CPUs of a local cluster (``None``: all); ignored with ``address``.
+        max_retries: how often a task whose worker process dies is run again. Jobs are
+            idempotent (each writes only its own files, under a temporary name, renamed when
+            complete), so a retry starts clean. Exceptions raised by a job are not retried.
+
+    Every node of a cluster needs ppfbench installed in the same environment as the driver.
+    """
+
+    def __init__(
+        self, address: str | None = None, num_cpus: int | None = None, max_retries: int = 3
+    ) -> None:
+        import ray
+
+        self._ray = ray
+        self._max_retries = max_retries
+        self._owns_cluster = False
+        runtime_env = {"env_vars": {var: "1" for var in _THREAD_VARS}}
+        if not ray.is_initialized():
+            kwargs: dict = {
+                "include_dashboard": False,
+                "log_to_driver": False,
+                "runtime_env": runtime_env,
+                "configure_logging": False,
+            }
+            if address is None:
+                kwargs["num_cpus"] = num_cpus
+            ray.init(address=address, **kwargs)
+            self._owns_cluster = address is None
+        self._remote: dict[Callable, object] = {}
+
+    def submit(self, fn: Callable, /, *args, **kwargs) -> Future:
+        """Run ``fn(*args, **kwargs)`` as a Ray task; returns a ``concurrent.futures.Future``."""
+        remote = self._remote.get(fn)
+        if remote is None:
+            remote = self._ray.remote(num_cpus=1, max_retries=self._max_retries)(fn)
+            self._remote[fn] = remote
+        return remote.remote(*args, **kwargs).future()
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """Stop the local cluster this executor started (a cluster given by address stays)."""
+        if self._owns_cluster and self._ray.is_initialized():
+            self._ray.shutdown()
+            self._owns_cluster = False
+
+
+def make_executor(kind: str, workers: int = 2, address: str | None = None) -> Executor | None:
+    """The executor the command line asks for.
+
+    Args:
+        kind: ``local`` (a process pool of ``workers``; ``None`` for one worker) or ``ray``.
+        workers: local processes, or the CPUs of a local Ray cluster.
+        address: an existing Ray cluster (only with ``ray``).
+
+    Raises:
+        ValueError: an unknown kind, ``--address`` without Ray, or fewer than one worker.
+    """
+    if kind not in EXECUTORS:
+        raise ValueError(f"unknown executor {kind!r}; known: {', '.join(EXECUTORS)}")
+    if workers < 1:
+        raise ValueError("--workers must be at least 1")
+    if kind == "local":
+        if address is not None:
+            raise ValueError("--address needs --executor ray")
+        return local_executor(workers)
+    return RayExecutor(address=address, num_cpus=workers)
