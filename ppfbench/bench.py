@@ -7,6 +7,11 @@ wall time of the whole ``generate`` call.
 
 Metrics: every error function on 100,000 realistic frame-parts in this process.
 
+Executors: the same generation and ``icp`` evaluation jobs on the local pool with 1 and 2
+workers and on a local Ray cluster with 2 CPUs (start-up of the workers and their imports are
+not counted). With 1 worker the jobs run in the driver's process, where ray casting may use both
+cores.
+
 Trackers: each baseline on two test videos per category, in a fresh process of its own (one
 method at a time, nothing else competing for the cores): median and 95th-percentile ms per
 ``step`` and the process's peak resident memory.
@@ -129,6 +134,50 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
     return rows
 
 
+def bench_executors(frames: int) -> list[dict]:
+    """Generation and evaluation throughput of the local pool (1 and 2 workers) and of a local
+    Ray cluster with 2 CPUs, on the same jobs: one test video per PM-Videos category."""
+    from leaderboards.runner import EvalConfig, evaluate
+    from ppfbench.executors import make_executor
+
+    cfg = profile_config("quick", train=SplitPlan(0, 1, frames), test=SplitPlan(2, 1, frames))
+    n_frames = len(cfg.categories) * 2 * frames
+    rows = []
+    for kind, workers in (("local", 1), ("local", 2), ("ray", 2)):
+        executor = make_executor(kind, workers)
+        try:
+            _warm(executor)  # worker start-up and imports are not counted, for either kind
+            with tempfile.TemporaryDirectory() as tmp:
+                store = Path(tmp) / "s.zarr"
+                t0 = time.perf_counter()
+                generate(cfg, store, executor=executor, render_threads=1 if executor else 0)
+                t_gen = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                evaluate(
+                    EvalConfig(store=str(store), methods=("icp",)),
+                    Path(tmp) / "r",
+                    executor=executor,
+                )
+                t_eval = time.perf_counter() - t0
+        finally:
+            if executor is not None:
+                executor.shutdown()
+        rows.append(
+            {
+                "executor": kind,
+                "workers": workers,
+                "frames": n_frames,
+                "generation_frames_per_s": round(n_frames / t_gen, 1),
+                "icp_evaluation_frames_per_s": round((n_frames - 10) / t_eval, 1),
+            }
+        )
+        print(
+            f"  {kind:<6} {workers} workers  generation {rows[-1]['generation_frames_per_s']:6.1f}"
+            f" frames/s  icp evaluation {rows[-1]['icp_evaluation_frames_per_s']:6.1f} frames/s"
+        )
+    return rows
+
+
 def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     """Run every benchmark, print a table and write ``out/bench.json``."""
     machine = describe_machine()
@@ -143,6 +192,8 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
             print(f"  {key:<22} {value['seconds']:7.3f} s  {rate:12,.0f} frame-parts/s")
     print(f"trackers (PM-Videos, 2 test videos per category, {frames} frames, one process each):")
     result["trackers"] = bench_trackers(TRACKERS, frames)
+    print(f"executors (10 videos of {frames} frames, all five categories; Ray started locally):")
+    result["executors"] = bench_executors(frames)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"written {out / 'bench.json'}")
