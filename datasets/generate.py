@@ -10,7 +10,7 @@ command finishes.
 from __future__ import annotations
 
 import os
-import shutil
+import tempfile
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
 from importlib.metadata import PackageNotFoundError, version
@@ -26,6 +26,7 @@ from datasets.partnet_loader import PartNetError, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
 from datasets.splits import split_instances
+from datasets.storage import Location
 from datasets.store import (
     SCHEMA_VERSION,
     StoreError,
@@ -57,7 +58,7 @@ def _instance_ids(cfg: GeneratorConfig, category: str) -> list[str]:
     return [f"{i:04d}" for i in range(N_INSTANCES)]
 
 
-def check_request(cfg: GeneratorConfig, out: Path) -> None:
+def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> None:
     """Everything that can be checked before anything is written.
 
     Raises:
@@ -100,17 +101,20 @@ def check_request(cfg: GeneratorConfig, out: Path) -> None:
         ok, reason = vulkan_available()
         if not ok:
             raise GenerationError(f"the sapien renderer needs a Vulkan device: {reason}")
-    parent = out.resolve().parent
-    if not parent.is_dir():
-        raise GenerationError(f"cannot write {out}: {parent} is not a directory")
-    if not os.access(parent, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
-        raise GenerationError(f"cannot write {out}: permission denied")
+    loc = Location.of(out)
+    if loc.is_local:  # an fsspec URL's permissions show only when it is written
+        path = Path(loc.path)
+        if not path.parent.is_dir():
+            raise GenerationError(f"cannot write {out}: {path.parent} is not a directory")
+        if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+            raise GenerationError(f"cannot write {out}: permission denied")
 
 
 def plan_jobs(
-    cfg: GeneratorConfig, out: Path, render_threads: int = 0
+    cfg: GeneratorConfig, out: str | os.PathLike | Location, render_threads: int = 0
 ) -> tuple[dict, list[VideoJob]]:
     """The store's split table and every video job, in a fixed order."""
+    out = Location.of(out)
     config_json = to_json(cfg)
     splits, jobs = {}, []
     for category in cfg.categories:
@@ -140,12 +144,12 @@ def plan_jobs(
     return splits, jobs
 
 
-def _open_for_resume(out: Path, cfg: GeneratorConfig) -> zarr.Group:
+def _open_for_resume(out: Location, cfg: GeneratorConfig) -> zarr.Group:
     if not (out / "zarr.json").is_file():
         raise GenerationError(
             f"{out} exists and is not a ppfbench store; pass --overwrite to replace it"
         )
-    root = zarr.open_group(str(out), mode="r+", zarr_format=3)
+    root = zarr.open_group(store=out.zarr_store(), mode="r+", zarr_format=3)
     attrs = dict(root.attrs)
     if attrs.get("ppfbench_schema") != SCHEMA_VERSION or "config" not in attrs:
         raise GenerationError(
@@ -183,7 +187,7 @@ def generate(
     Raises:
         GenerationError: a request that cannot be carried out (nothing is written then).
     """
-    out = Path(out)
+    out = Location.of(out)
     check_request(cfg, out)
     try:
         with exclusive(out, "generation"):
@@ -192,10 +196,10 @@ def generate(
         raise GenerationError(str(exc)) from None
 
 
-def _generate_locked(cfg, out, overwrite, executor, progress, render_threads) -> dict:
+def _generate_locked(cfg, out: Location, overwrite, executor, progress, render_threads) -> dict:
     splits, jobs = plan_jobs(cfg, out, render_threads)
     if out.exists() and overwrite:
-        shutil.rmtree(out)
+        out.remove()
     if out.exists():
         root = _open_for_resume(out, cfg)
     else:
@@ -212,14 +216,26 @@ def _generate_locked(cfg, out, overwrite, executor, progress, render_threads) ->
         )
     if cfg.partnet_root is None:
         for job in jobs:
-            if not (Path(job.object_dir) / "mobility.urdf").is_file():
-                write_partnet_dir(make_object(job.category, int(job.instance_id)), job.object_dir)
+            target = Location.of(job.object_dir)
+            if not (target / "mobility.urdf").is_file():
+                _write_object(make_object(job.category, int(job.instance_id)), target)
     clear_partial(out)
     done = completed_videos(out)
     todo = [j for j in jobs if j.video_id not in done]
     run_jobs(run_video_job, todo, executor, progress)
     root.attrs["complete"] = True
     return {"planned": len(jobs), "written": len(todo), "skipped": len(jobs) - len(todo)}
+
+
+def _write_object(spec, target: Location) -> None:
+    """Write a procedural object's PartNet-Mobility directory into the store."""
+    if target.is_local:
+        write_partnet_dir(spec, target.path)
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        local = write_partnet_dir(spec, Path(tmp) / target.name)
+        target.remove()
+        target.fs.put(str(local), target.path, recursive=True)
 
 
 __all__ = ["GenerationError", "StoreError", "generate", "plan_jobs", "check_request"]

@@ -1,9 +1,11 @@
 """One driver per store or results folder: an exclusive lock file beside it.
 
-``<path>.lock`` is created atomically (``O_CREAT | O_EXCL``) and holds the owner's host, process
-id and start time. A second driver finds it and refuses with a sentence. A lock whose owner was
-on this host and no longer runs (a killed driver) is stale: it is taken over, since every job
-writes under a temporary name and the same command resumes.
+``<path>.lock`` is created exclusively (mode ``x``: ``O_CREAT | O_EXCL`` on a local disk) and
+holds the owner's host, process id and start time. A second driver finds it and refuses with a
+sentence. A lock whose owner was on this host and no longer runs (a killed driver) is stale: it is
+taken over, since every job writes under a temporary name and the same command resumes. On a
+filesystem without exclusive creation (some object stores) the lock is best effort: checked,
+then written.
 """
 
 from __future__ import annotations
@@ -14,15 +16,17 @@ import socket
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
+
+from datasets.storage import Location
 
 
 class LockedError(ValueError):
     """Another driver holds the lock; the message says who."""
 
 
-def lock_path(path: Path) -> Path:
-    return Path(str(path).rstrip("/") + ".lock")
+def lock_path(where: str | os.PathLike | Location) -> Location:
+    """The lock file of a store or results folder."""
+    return Location.of(where).with_suffix_added(".lock")
 
 
 def _alive(pid: int) -> bool:
@@ -35,47 +39,59 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _owner() -> dict:
-    return {
+def _owner() -> bytes:
+    owner = {
         "host": socket.gethostname(),
         "pid": os.getpid(),
         "since": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
+    return json.dumps(owner).encode()
+
+
+def _create_exclusive(lock: Location) -> bool:
+    """Create the lock file; False when it exists already."""
+    lock.parent.mkdir()
+    try:
+        with lock.open("xb") as f:
+            f.write(_owner())
+        return True
+    except FileExistsError:
+        return False
+    except (NotImplementedError, ValueError):  # no exclusive creation here: best effort
+        if lock.exists():
+            return False
+        lock.write_bytes_atomic(_owner())
+        return True
 
 
 @contextmanager
-def exclusive(path: str | os.PathLike, what: str = "it") -> Iterator[Path]:
-    """Hold ``<path>.lock`` for the duration of the block.
+def exclusive(where: str | os.PathLike | Location, what: str = "run") -> Iterator[Location]:
+    """Hold ``<where>.lock`` for the duration of the block.
 
     Args:
-        path: the store or results folder.
-        what: how to name the holder's work in the refusal (e.g. ``"generating"``).
+        where: the store or results folder.
+        what: how to name the holder's work in the refusal (e.g. ``"generation"``).
 
     Raises:
         LockedError: another live driver holds the lock.
     """
-    lock = lock_path(Path(path))
-    lock.parent.mkdir(parents=True, exist_ok=True)
+    lock = lock_path(where)
     for _ in range(2):
+        if _create_exclusive(lock):
+            break
         try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            try:
-                owner = json.loads(lock.read_text())
-            except (OSError, json.JSONDecodeError):
-                owner = {}
-            if owner.get("host") == socket.gethostname() and not _alive(int(owner.get("pid", -1))):
-                lock.unlink(missing_ok=True)  # stale: its driver died
-                continue
-            raise LockedError(
-                f"{path} is locked by another ppfbench {what} (pid {owner.get('pid', '?')} on "
-                f"{owner.get('host', '?')} since {owner.get('since', '?')}); wait for it to "
-                f"finish, or remove {lock} if that process is gone"
-            ) from None
-        with os.fdopen(fd, "w") as f:
-            json.dump(_owner(), f)
-        break
+            owner = json.loads(lock.read_text())
+        except (OSError, json.JSONDecodeError):
+            owner = {}
+        if owner.get("host") == socket.gethostname() and not _alive(int(owner.get("pid", -1))):
+            lock.remove()  # stale: its driver died
+            continue
+        raise LockedError(
+            f"{where} is locked by another ppfbench {what} (pid {owner.get('pid', '?')} on "
+            f"{owner.get('host', '?')} since {owner.get('since', '?')}); wait for it to "
+            f"finish, or remove {lock} if that process is gone"
+        )
     try:
         yield lock
     finally:
-        lock.unlink(missing_ok=True)
+        lock.remove()

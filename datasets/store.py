@@ -25,13 +25,14 @@ out the first without ever opening the second.
 
 from __future__ import annotations
 
+import json
 import os
-import shutil
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import zarr
+
+from datasets.storage import Location
 
 SCHEMA_VERSION = 1
 DEPTH_UNIT_M = 1e-4
@@ -80,36 +81,50 @@ def _chunks(name: str, shape: tuple[int, ...]) -> tuple[int, ...]:
     return shape
 
 
-def create_store(path: Path, root_attrs: dict) -> zarr.Group:
-    """Create a new, empty store at ``path`` (which must not exist)."""
-    root = zarr.open_group(str(path), mode="w-", zarr_format=3)
+VIDEO_COMPLETE = "ppfbench_video_complete"
+"""Attribute set on a video group once it is in place under ``videos/``. Locally the rename that
+puts it there is atomic already; on object storage (where a rename is a copy) this mark, written
+after the copy, is what tells a whole video from a half-copied one."""
+
+
+def create_store(where: str | os.PathLike | Location, root_attrs: dict) -> zarr.Group:
+    """Create a new, empty store (the location must not hold one)."""
+    loc = Location.of(where)
+    root = zarr.open_group(store=loc.zarr_store(), mode="w-", zarr_format=3)
     root.create_group("videos")
     root.create_group("partial")
     root.attrs.update({"ppfbench_schema": SCHEMA_VERSION, "complete": False, **root_attrs})
     return root
 
 
-def clear_partial(path: Path) -> None:
-    """Remove every half-written video (left by an interrupted run)."""
-    partial = Path(path) / "partial"
-    for child in partial.iterdir() if partial.is_dir() else []:
+def clear_partial(where: str | os.PathLike | Location) -> None:
+    """Remove every half-written video (left by an interrupted run), and every video group
+    under ``videos/`` that lacks its completion mark (a copy interrupted on object storage)."""
+    loc = Location.of(where)
+    for child in (loc / "partial").children():
         if child.is_dir():
-            shutil.rmtree(child)
+            child.remove()
+    done = completed_videos(loc)
+    for child in (loc / "videos").children():
+        if child.is_dir() and child.name not in done:
+            child.remove()
 
 
-def write_video(path: Path, video_id: str, attrs: dict, obs: dict, gt: dict) -> None:
-    """Write one video under ``partial/`` and rename it into ``videos/`` when complete.
+def write_video(
+    where: str | os.PathLike | Location, video_id: str, attrs: dict, obs: dict, gt: dict
+) -> None:
+    """Write one video under ``partial/``, move it into ``videos/`` when complete, mark it.
 
     Args:
-        path: the store.
+        where: the store.
         video_id: the group name.
         attrs: the video's attributes (JSON-serialisable).
         obs, gt: arrays by name, as in :data:`OBS_ARRAYS` and :data:`GT_ARRAYS`.
     """
-    partial = Path(path) / "partial" / video_id
-    if partial.exists():
-        shutil.rmtree(partial)
-    group = zarr.open_group(str(partial), mode="w", zarr_format=3)
+    loc = Location.of(where)
+    partial = loc / "partial" / video_id
+    partial.remove()
+    group = zarr.open_group(store=partial.zarr_store(), mode="w", zarr_format=3)
     for sub, arrays, spec in (("obs", obs, OBS_ARRAYS), ("gt", gt, GT_ARRAYS)):
         g = group.create_group(sub)
         for name, (dtype, _) in spec.items():
@@ -123,20 +138,22 @@ def write_video(path: Path, video_id: str, attrs: dict, obs: dict, gt: dict) -> 
             )
             arr[...] = data
     group.attrs.update(attrs)
-    final = Path(path) / "videos" / video_id
-    if final.exists():
-        shutil.rmtree(final)
-    os.replace(partial, final)
+    final = loc / "videos" / video_id
+    final.remove()
+    partial.move_to(final)
+    zarr.open_group(store=final.zarr_store(), mode="r+", zarr_format=3).attrs[VIDEO_COMPLETE] = True
 
 
-def completed_videos(path: Path) -> set[str]:
-    """Names of the complete video groups of a store (a directory listing, no validation)."""
-    videos = Path(path) / "videos"
-    return (
-        {p.name for p in videos.iterdir() if (p / "zarr.json").is_file()}
-        if videos.is_dir()
-        else set()
-    )
+def completed_videos(where: str | os.PathLike | Location) -> set[str]:
+    """Names of the complete video groups of a store (those with their completion mark)."""
+    out = set()
+    for child in (Location.of(where) / "videos").children():
+        meta = child / "zarr.json"
+        if meta.is_file():
+            attrs = json.loads(meta.read_text()).get("attributes", {})
+            if attrs.get(VIDEO_COMPLETE):
+                out.add(child.name)
+    return out
 
 
 @dataclass(frozen=True)
@@ -161,8 +178,8 @@ class VideoInfo:
 class Store:
     """A validated store, opened read-only. Use :func:`open_store`."""
 
-    def __init__(self, path: Path, root: zarr.Group) -> None:
-        self.path = path
+    def __init__(self, location: Location, root: zarr.Group) -> None:
+        self.path = location
         self._root = root
         self.attrs = dict(root.attrs)
 
@@ -210,6 +227,11 @@ def _validate_video(root: zarr.Group, vid: str) -> None:
         )
     group = root[f"videos/{vid}"]
     attrs = dict(group.attrs)
+    if not attrs.get(VIDEO_COMPLETE):
+        raise StoreError(
+            f"video {vid} was not completely written "
+            "(run the generate command again to finish the store)"
+        )
     missing = [a for a in VIDEO_ATTRS if a not in attrs]
     if missing:
         raise StoreError(f"video {vid} lacks the attributes {', '.join(missing)}")
@@ -248,13 +270,13 @@ def open_store(
     Raises:
         StoreError: with one sentence saying what is wrong.
     """
-    path = Path(path)
-    if not path.exists():
+    loc = Location.of(path)
+    if not loc.exists():
         raise StoreError(f"{path} does not exist")
-    if not (path / "zarr.json").is_file():
+    if not (loc / "zarr.json").is_file():
         raise StoreError(f"{path} is not a Zarr store (it has no zarr.json)")
     try:
-        root = zarr.open_group(str(path), mode="r", zarr_format=3)
+        root = zarr.open_group(store=loc.zarr_store(read_only=True), mode="r", zarr_format=3)
     except Exception as exc:  # zarr raises several types for a damaged store
         raise StoreError(f"{path} cannot be opened as a Zarr group: {exc}") from exc
     attrs = dict(root.attrs)
@@ -271,7 +293,7 @@ def open_store(
         if key not in attrs:
             raise StoreError(f"{path} lacks the root attribute {key!r}")
     if require_complete and not attrs.get("complete"):
-        done = len(completed_videos(path))
+        done = len(completed_videos(loc))
         raise StoreError(
             f"{path} is incomplete ({done} of {len(attrs['videos_planned'])} videos written); "
             "run the same generate command again to finish it"
@@ -281,4 +303,4 @@ def open_store(
             _validate_video(root, vid)
     except StoreError as exc:
         raise StoreError(f"{path}: {exc}") from None
-    return Store(path, root)
+    return Store(loc, root)

@@ -2,19 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from collections import defaultdict
-from pathlib import Path
 
 from datasets.store import Store, completed_videos
-
-
-def disk_usage(path: Path) -> int:
-    """Bytes on disk under ``path`` (file sizes, not blocks)."""
-    total = 0
-    for dirpath, _, files in os.walk(path):
-        total += sum(os.path.getsize(os.path.join(dirpath, f)) for f in files)
-    return total
 
 
 def _human(n: float) -> str:
@@ -37,7 +27,7 @@ def summarise(store: Store) -> str:
         f"schema {attrs['ppfbench_schema']}, ppfbench {attrs['package_version']})",
         f"state     {'complete' if attrs.get('complete') else 'INCOMPLETE'}: "
         f"{len(done & set(planned))} of {len(planned)} videos written",
-        f"on disk   {_human(disk_usage(store.path))}",
+        f"on disk   {_human(store.path.disk_usage())}",
     ]
     rows: dict = defaultdict(lambda: {"instances": set(), "videos": 0, "frames": 0})
     parts: dict[str, list[str]] = {}

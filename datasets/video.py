@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +17,7 @@ from datasets.part_frames import compute_part_frames
 from datasets.partnet_loader import ArticulatedObject, load_partnet
 from datasets.render.raycast import RaycastRenderer, SupportRect
 from datasets.sampling import sample_object_points
+from datasets.storage import Location
 from datasets.store import DEPTH_UNIT_M, write_video
 from datasets.trajectory import camera_trajectory, joint_trajectory, object_placement
 from datasets.transforms import invert
@@ -85,11 +87,23 @@ def kinematic_description(obj: ArticulatedObject, axis_direction, axis_point) ->
     ]
 
 
+def _load_object(object_dir: str, category: str) -> tuple[ArticulatedObject, SapienKinematics]:
+    """Load the object and its kinematics, first fetching its directory from an fsspec URL."""
+    loc = Location.of(object_dir)
+    if loc.is_local:
+        obj = load_partnet(loc.path, category)
+        return obj, SapienKinematics(obj)
+    with tempfile.TemporaryDirectory() as tmp:
+        local = Path(tmp) / loc.name
+        loc.fs.get(loc.path, str(local), recursive=True)
+        obj = load_partnet(local, category)
+        return obj, SapienKinematics(obj)  # both read the files while the copy exists
+
+
 def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
-    obj = load_partnet(job.object_dir, job.category)
-    kin = SapienKinematics(obj)
+    obj, kin = _load_object(job.object_dir, job.category)
     rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index)
     T, K, intr = job.n_frames, len(obj.parts), cfg.intrinsics
 
@@ -142,9 +156,7 @@ def run_video_job(job: VideoJob) -> str:
         "depth_unit_m": DEPTH_UNIT_M,
         "renderer": cfg.renderer,
         "support": {"type": "rectangle", "size_m": [side, side], "plane": "world z = 0"},
-        "object_dir": str(Path(job.object_dir).relative_to(job.store))
-        if Path(job.object_dir).is_relative_to(job.store)
-        else str(job.object_dir),
+        "object_dir": job.object_dir.removeprefix(job.store.rstrip("/") + "/"),
     }
     obs = {
         "points": points,
@@ -161,7 +173,7 @@ def run_video_job(job: VideoJob) -> str:
         "camera_poses": world_from_camera,
         "object_pose": world_from_object,
     }
-    write_video(Path(job.store), job.video_id, attrs, obs, gt)
+    write_video(job.store, job.video_id, attrs, obs, gt)
     return job.video_id
 
 

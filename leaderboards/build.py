@@ -16,15 +16,16 @@ ablation method was measured; its note lists the settings not measured here.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
+from datasets.storage import Location
 from leaderboards.plots import write_plots
 from leaderboards.reported import load_reported
+from leaderboards.results_io import read_csv, read_json, read_parquet
 from leaderboards.tables import LeaderboardTable, build_tables, run_dataset, write_table
 
 
@@ -39,13 +40,13 @@ class Results:
         run: run.json (empty when absent) with ``folder`` added, the path as given.
     """
 
-    folder: Path
+    folder: Location
     summary: pd.DataFrame
     per_frame: pd.DataFrame
     run: dict
 
 
-def read_results(folder: Path) -> Results:
+def read_results(folder: str | Path | Location) -> Results:
     """Read a results folder.
 
     Rows of summary.csv without a dataset (a method whose every video of a category failed)
@@ -54,14 +55,14 @@ def read_results(folder: Path) -> Results:
     Raises:
         ValueError: the folder has no summary.csv.
     """
-    folder = Path(folder)
+    folder = Location.of(folder)
     if not (folder / "summary.csv").is_file():
         raise ValueError(f"{folder} is not a results folder: it has no summary.csv.")
-    summary = pd.read_csv(folder / "summary.csv")
+    summary = read_csv(folder / "summary.csv")
     pf_path = folder / "per_frame.parquet"
-    per_frame = pd.read_parquet(pf_path) if pf_path.is_file() else pd.DataFrame()
+    per_frame = read_parquet(pf_path) if pf_path.is_file() else pd.DataFrame()
     run_path = folder / "run.json"
-    run = json.loads(run_path.read_text()) if run_path.is_file() else {}
+    run = read_json(run_path) if run_path.is_file() else {}
     run["folder"] = str(folder)
     dataset = run_dataset(run)
     if dataset and "dataset" in summary:
@@ -143,7 +144,7 @@ def write_leaderboards(results_dirs: list[Path], out: Path) -> list[Path]:
     if not results_dirs:
         raise ValueError("no results folder was given.")
     out = Path(out)
-    summary, per_frame, runs = combine([read_results(Path(d)) for d in results_dirs])
+    summary, per_frame, runs = combine([read_results(d) for d in results_dirs])
     tables = build_tables(summary, load_reported())
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

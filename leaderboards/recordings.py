@@ -21,7 +21,6 @@ A default blueprint puts the 3D view beside the error curves and the depth image
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import subprocess
@@ -35,8 +34,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
+from datasets.storage import Location
 from datasets.store import Store, StoreError, open_store
-from leaderboards.results_io import method_slug
+from leaderboards.results_io import method_slug, read_json, read_npz, read_parquet
 
 APP_ID = "ppfbench"
 TIMELINE = "frame"
@@ -155,10 +155,10 @@ def _blueprint(fps: float | None) -> rrb.Blueprint:
     )
 
 
-def _results_store(results: Path) -> Store:
+def _results_store(results: Location) -> Store:
     """The store of a results folder (the path in ``run.json``'s ``config.store``)."""
     try:
-        store_path = json.loads((results / "run.json").read_text())["config"]["store"]
+        store_path = read_json(results / "run.json")["config"]["store"]
     except (OSError, ValueError, KeyError, TypeError):
         raise ValueError(f"{results} has no readable run.json naming its store") from None
     try:
@@ -167,7 +167,7 @@ def _results_store(results: Path) -> Store:
         raise ValueError(f"the store of {results} cannot be opened: {exc}") from None
 
 
-def _check_results(results: Path) -> None:
+def _check_results(results: Location) -> None:
     if not results.is_dir():
         raise ValueError(f"{results} is not a directory")
     for name in ("run.json", "per_frame.parquet", "videos"):
@@ -185,7 +185,7 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
         ValueError: the folder is not a results folder, or holds no predictions of the method
             on the video.
     """
-    results, out = Path(results), Path(out)
+    results, out = Location.of(results), Path(out)
     _check_results(results)
     npz_path = results / "videos" / method_slug(method) / f"{video}.npz"
     if not npz_path.is_file():
@@ -193,13 +193,13 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     store = _results_store(results)
     if video not in store.video_ids:
         raise ValueError(f"video {video} is not in the store {store.path}")
-    per_frame = pd.read_parquet(results / "per_frame.parquet")
+    per_frame = read_parquet(results / "per_frame.parquet")
     if not per_frame.empty:
         per_frame = per_frame[(per_frame["method"] == method) & (per_frame["video"] == video)]
-    with np.load(npz_path) as npz:
-        frames = npz["frames"].astype(np.int64)
-        pred_poses = npz["poses"]
-        pred_extents = npz["extents"]
+    npz = read_npz(npz_path)
+    frames = npz["frames"].astype(np.int64)
+    pred_poses = npz["poses"]
+    pred_extents = npz["extents"]
 
     attrs = store.videos_by_id([video])[0].attrs
     parts = list(attrs["parts"])
@@ -319,11 +319,11 @@ def inspect(
         ValueError: with one sentence, for a folder that is not a results folder, an unknown
             method or video, or ``worst`` below 1.
     """
-    results, out = Path(results), Path(out)
+    results, out = Location.of(results), Path(out)
     _check_results(results)
     try:
-        per_frame = pd.read_parquet(results / "per_frame.parquet")
-        config = json.loads((results / "run.json").read_text())["config"]
+        per_frame = read_parquet(results / "per_frame.parquet")
+        config = read_json(results / "run.json")["config"]
     except (OSError, ValueError, KeyError, TypeError):
         raise ValueError(f"{results} is not a readable results folder") from None
     methods = [str(m) for m in config.get("methods", [])]

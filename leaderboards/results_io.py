@@ -1,14 +1,19 @@
-"""Atomic writes into a results folder (docs/RESULTS.md): temporary name, then rename."""
+"""Reading and writing the files of a results folder (docs/RESULTS.md), on a local path or an
+fsspec URL alike. Every write is whole: a temporary name then a rename locally, a single put on
+object storage."""
 
 from __future__ import annotations
 
+import io
 import json
 import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from datasets.storage import Location
+
+Where = str | os.PathLike | Location
 
 
 def method_slug(method: str) -> str:
@@ -16,35 +21,39 @@ def method_slug(method: str) -> str:
     return method.replace("/", "__")
 
 
-def _atomic(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def write_json(where: Where, data: dict) -> None:
+    text = json.dumps(data, indent=2, sort_keys=True) + "\n"
+    Location.of(where).write_bytes_atomic(text.encode())
 
 
-def write_json(path: Path, data: dict) -> None:
-    _atomic(
-        path, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
-    )
+def write_npz(where: Where, **arrays: np.ndarray) -> None:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    Location.of(where).write_bytes_atomic(buf.getvalue())
 
 
-def write_npz(path: Path, **arrays: np.ndarray) -> None:
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, **arrays)
-
-    _atomic(path, write)
+def write_parquet(where: Where, frame: pd.DataFrame) -> None:
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False)
+    Location.of(where).write_bytes_atomic(buf.getvalue())
 
 
-def write_parquet(path: Path, frame: pd.DataFrame) -> None:
-    _atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+def write_csv(where: Where, frame: pd.DataFrame) -> None:
+    Location.of(where).write_bytes_atomic(frame.to_csv(index=False).encode())
 
 
-def write_csv(path: Path, frame: pd.DataFrame) -> None:
-    _atomic(path, lambda tmp: frame.to_csv(tmp, index=False))
+def read_json(where: Where) -> dict:
+    return json.loads(Location.of(where).read_text())
+
+
+def read_parquet(where: Where) -> pd.DataFrame:
+    return pd.read_parquet(io.BytesIO(Location.of(where).read_bytes()))
+
+
+def read_csv(where: Where) -> pd.DataFrame:
+    return pd.read_csv(io.BytesIO(Location.of(where).read_bytes()))
+
+
+def read_npz(where: Where) -> dict[str, np.ndarray]:
+    with np.load(io.BytesIO(Location.of(where).read_bytes())) as data:
+        return {k: data[k] for k in data.files}

@@ -9,12 +9,11 @@ files, atomically, so an interrupted run resumes where it stopped.
 from __future__ import annotations
 
 import json
-import shutil
+import os
 import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from pathlib import Path
 
 import pandas as pd
 
@@ -22,10 +21,19 @@ from baselines.registry import UnknownMethodError, available, make_tracker
 from datasets.config_io import to_dict, to_json
 from datasets.jobs import run_jobs
 from datasets.lock import LockedError, exclusive
+from datasets.storage import Location
 from datasets.store import StoreError, open_store
 from leaderboards.episode import run_episode
 from leaderboards.provenance import provenance
-from leaderboards.results_io import method_slug, write_csv, write_json, write_npz, write_parquet
+from leaderboards.results_io import (
+    method_slug,
+    read_json,
+    read_parquet,
+    write_csv,
+    write_json,
+    write_npz,
+    write_parquet,
+)
 from leaderboards.scoring import score_episode
 from leaderboards.summary import summarise
 
@@ -64,7 +72,7 @@ class EvalJob:
     frame_stride: int
 
 
-def _video_paths(out: Path, method: str, video_id: str) -> dict[str, Path]:
+def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Location]:
     base = out / "videos" / method_slug(method)
     return {ext: base / f"{video_id}.{ext}" for ext in ("json", "npz", "parquet")}
 
@@ -72,7 +80,7 @@ def _video_paths(out: Path, method: str, video_id: str) -> dict[str, Path]:
 def run_eval_job(job: EvalJob) -> dict:
     """Run one method on one video and score it. A tracker's failure is recorded, not raised."""
     store = open_store(job.store, check_videos=False)
-    paths = _video_paths(Path(job.out), job.method, job.video_id)
+    paths = _video_paths(Location.of(job.out), job.method, job.video_id)
     tracker = make_tracker(job.method)
     privileged = bool(getattr(tracker, "uses", frozenset()))
     try:
@@ -132,33 +140,33 @@ def check_request(cfg: EvalConfig) -> list[str]:
     return videos
 
 
-def _prepare_out(out: Path, cfg: EvalConfig, overwrite: bool) -> None:
+def _prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
     config_file = out / "config.json"
     if out.exists() and overwrite:
-        shutil.rmtree(out)
+        out.remove()
     if out.exists():
         if not config_file.is_file():
-            if any(out.iterdir()):
+            if out.children():
                 raise EvaluationError(
                     f"{out} exists and is not a results folder; pass --overwrite to replace it"
                 )
-        elif json.loads(config_file.read_text()) != json.loads(to_json(cfg)):
+        elif read_json(config_file) != json.loads(to_json(cfg)):
             raise EvaluationError(
                 f"{out} holds results of a different configuration; pass --overwrite to replace it"
             )
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir()
     if not config_file.is_file():
         write_json(config_file, to_dict(cfg))
 
 
-def _finished(out: Path, job: EvalJob) -> bool:
+def _finished(out: Location, job: EvalJob) -> bool:
     path = _video_paths(out, job.method, job.video_id)["json"]
     return path.is_file()
 
 
 def evaluate(
     cfg: EvalConfig,
-    out: str | Path,
+    out: str | os.PathLike | Location,
     overwrite: bool = False,
     executor: Executor | None = None,
     progress: Callable[[Iterable, int], Iterable] | None = None,
@@ -179,12 +187,12 @@ def evaluate(
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
     """
-    out = Path(out)
+    out = Location.of(out)
     videos = check_request(cfg)
     if out.exists() and not out.is_dir():
         raise EvaluationError(f"{out} exists and is not a directory")
-    if not out.resolve().parent.is_dir():
-        raise EvaluationError(f"cannot write {out}: {out.resolve().parent} is not a directory")
+    if out.is_local and not out.parent.is_dir():
+        raise EvaluationError(f"cannot write {out}: {out.parent} is not a directory")
     try:
         with exclusive(out, "evaluation"):
             return _evaluate_locked(
@@ -207,15 +215,15 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
 
 
 def finalise(
-    out: Path, cfg: EvalConfig, jobs: list[EvalJob], workers: int, command: str | None = None
+    out: Location, cfg: EvalConfig, jobs: list[EvalJob], workers: int, command: str | None = None
 ) -> pd.DataFrame:
     """Concatenate the per-video files and write the run's tables and record."""
     frames, failures = [], []
     for job in jobs:
         paths = _video_paths(out, job.method, job.video_id)
-        status = json.loads(paths["json"].read_text())
+        status = read_json(paths["json"])
         if status["status"] == "ok":
-            frames.append(pd.read_parquet(paths["parquet"]))
+            frames.append(read_parquet(paths["parquet"]))
         else:
             failures.append(
                 {"method": job.method, "video": job.video_id, "reason": status["reason"]}

@@ -38,6 +38,11 @@ def _command_line() -> str:
     return shlex.join(["ppfbench", *sys.argv[1:]])
 
 
+def _absolute(where: str) -> str:
+    """A local path made absolute (workers may run elsewhere); a URL as it is."""
+    return where if "://" in where else str(Path(where).resolve())
+
+
 def _start_executor(kind: str, workers: int, address: str | None):
     """The executor of ``--executor``/``--workers``/``--address``, or exit with a sentence."""
     from ppfbench.executors import make_executor
@@ -61,7 +66,9 @@ def _progress(desc: str):
 
 @generate_app.command("pm-videos")
 def generate_pm_videos(
-    out: Annotated[Path, typer.Option(help="The store to write (a directory, e.g. pm.zarr).")],
+    out: Annotated[
+        str, typer.Option(help="The store to write: a path (e.g. pm.zarr) or an fsspec URL.")
+    ],
     profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
     seed: Annotated[int, typer.Option(help="Store seed.")] = 0,
     categories: Annotated[
@@ -128,7 +135,7 @@ def generate_pm_videos(
 
 
 @app.command()
-def validate(store: Annotated[Path, typer.Argument(help="The store to check.")]) -> None:
+def validate(store: Annotated[str, typer.Argument(help="The store (path or URL).")]) -> None:
     """Check a store's schema version, groups, shapes and dtypes; exit 0 if valid, 2 if not."""
     from datasets.store import StoreError, open_store
 
@@ -143,7 +150,7 @@ def validate(store: Annotated[Path, typer.Argument(help="The store to check.")])
 
 
 @app.command()
-def info(store: Annotated[Path, typer.Argument(help="The store to summarise.")]) -> None:
+def info(store: Annotated[str, typer.Argument(help="The store (path or URL).")]) -> None:
     """Summarise a store: categories, instances, videos, frames, parts, splits, size on disk."""
     from datasets.store import StoreError, open_store
     from datasets.store_info import summarise
@@ -171,9 +178,9 @@ def bench(
 
 @app.command()
 def evaluate(
-    data: Annotated[Path, typer.Option(help="The store to evaluate on.")],
+    data: Annotated[str, typer.Option(help="The store to evaluate on (path or URL).")],
     methods: Annotated[str, typer.Option(help="Comma-separated method names.")],
-    out: Annotated[Path, typer.Option(help="The results folder.")],
+    out: Annotated[str, typer.Option(help="The results folder (path or URL).")],
     split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
     frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
     workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
@@ -190,7 +197,7 @@ def evaluate(
     from leaderboards.runner import evaluate as run_evaluation
 
     cfg = EvalConfig(
-        store=str(data.resolve()),
+        store=_absolute(data),
         methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
         split=split,
         frame_stride=frame_stride,
@@ -230,7 +237,7 @@ def evaluate(
 
 @app.command()
 def leaderboard(
-    results: Annotated[list[Path], typer.Argument(help="One or more results folders.")],
+    results: Annotated[list[str], typer.Argument(help="One or more results folders.")],
     out: Annotated[Path, typer.Option(help="Where the tables and plots go.")],
 ) -> None:
     """Tables in the paper's layouts beside its reported numbers, with plots."""
@@ -246,7 +253,7 @@ def leaderboard(
 
 @app.command()
 def inspect(
-    results: Annotated[Path, typer.Argument(help="A results folder.")],
+    results: Annotated[str, typer.Argument(help="A results folder (path or URL).")],
     out: Annotated[Path, typer.Option(help="Where the .rrd recordings go.")],
     worst: Annotated[int, typer.Option(help="Record the K worst videos by rotation error.")] = 3,
     video: Annotated[str | None, typer.Option(help="Record this video instead.")] = None,

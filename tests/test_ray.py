@@ -6,6 +6,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 
 import pandas as pd
 import psutil
@@ -81,7 +82,7 @@ def test_a_worker_killed_mid_video_is_retried_and_the_store_stays_valid(tmp_path
 
 def test_a_second_driver_on_the_same_store_refuses(tmp_path):
     out = tmp_path / "s.zarr"
-    lock = lock_path(out)
+    lock = Path(lock_path(out).path)
     lock.write_text(f'{{"host": "{os.uname().nodename}", "pid": {os.getpid()}, "since": "now"}}')
     with pytest.raises(GenerationError, match=r"s.zarr is locked by another ppfbench generation"):
         generate(_cfg(), out)
