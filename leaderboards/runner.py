@@ -205,7 +205,8 @@ def evaluate(
 def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command):
     _prepare_out(out, cfg, overwrite)
     jobs = [
-        EvalJob(cfg.store, vid, method, str(out), cfg.frame_stride)
+        # absolute paths: workers (a Ray cluster's) may run in another directory
+        EvalJob(str(Location.of(cfg.store)), vid, method, str(out), cfg.frame_stride)
         for method in cfg.methods
         for vid in videos
     ]
