@@ -6,9 +6,45 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from datasets.camera import Intrinsics
-from datasets.trajectory import TrajectoryConfig
+from datasets.sensor_noise import SensorNoiseConfig
+from datasets.trajectory import RobotMotionConfig, TrajectoryConfig
 
 PM_CATEGORIES = ("laptop", "eyeglasses", "dishwasher", "scissors", "drawer")
+REART_CATEGORIES = ("box", "stapler", "cutter", "scissors", "drawer")
+DATASETS = ("pm_videos", "reart_videos", "robotarm_videos")
+PANDA_URDF = "mani_skill:assets/robots/panda/panda_v2.urdf"
+"""The Franka Panda that ships inside mani-skill (``package:path`` inside an installed package)."""
+PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """What surrounds the object and how it is seen.
+
+    Attributes:
+        camera: ``orbit`` (PM-Videos: an orbit of tens of degrees), ``handheld`` (the orbit at
+            ``camera_distance_m`` with a hand's tremor: ReArt-Videos) or ``tripod`` (a fixed
+            camera with small jitter: RobotArm-Videos).
+        camera_distance_m: distance range, metres, for ``handheld`` and ``tripod``.
+        tremor_m, tremor_deg: the hand's tremor (handheld) or the tripod's wobble (metres).
+        distractors: clutter objects placed on the support near the object.
+        crop_margin_px: the cropped cloud is the instance mask grown by this many pixels (0:
+            the mask itself), so it holds some support and clutter points as a real crop does.
+        noise: the depth sensor model (None: exact depth).
+        motion: ``articulation`` (joints open, close, reverse) or ``robot`` (reaching motions
+            and sweeps within joint and velocity limits).
+        robot: the robot motion mix.
+    """
+
+    camera: str = "orbit"
+    camera_distance_m: tuple[float, float] = (0.3, 0.7)
+    tremor_m: float = 0.004
+    tremor_deg: float = 0.6
+    distractors: int = 0
+    crop_margin_px: int = 0
+    noise: SensorNoiseConfig | None = None
+    motion: str = "articulation"
+    robot: RobotMotionConfig = field(default_factory=RobotMotionConfig)
 
 
 @dataclass(frozen=True)
@@ -45,6 +81,10 @@ class GeneratorConfig:
         partnet_root: a directory of real PartNet-Mobility models to use instead of procedural
             objects (then ``categories`` has one entry and ``partnet_ids`` lists the models).
         partnet_ids: model directory names under ``partnet_root``.
+        scene: surroundings, camera, sensor noise, motion.
+        urdf: a robot's URDF (RobotArm-Videos): a path, or ``package:path`` inside an
+            installed package; the robot is the dataset's only instance.
+        merge_joints: the robot's joints merged into their parent part (gripper fingers).
     """
 
     dataset: str = "pm_videos"
@@ -61,6 +101,9 @@ class GeneratorConfig:
     support_min_size: float = 1.2
     partnet_root: str | None = None
     partnet_ids: tuple[str, ...] = ()
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    urdf: str | None = None
+    merge_joints: tuple[str, ...] = ()
 
 
 PROFILES = {
@@ -72,13 +115,63 @@ PROFILES = {
     ),
 }
 
+_REART = dict(
+    dataset="reart_videos",
+    categories=REART_CATEGORIES,
+    scene=SceneConfig(
+        camera="handheld",
+        camera_distance_m=(0.3, 0.7),
+        distractors=3,
+        crop_margin_px=6,
+        noise=SensorNoiseConfig(),
+    ),
+    support_min_size=0.9,
+)
+_ROBOT = dict(
+    dataset="robotarm_videos",
+    categories=("panda",),
+    urdf=PANDA_URDF,
+    merge_joints=PANDA_FINGERS,
+    scene=SceneConfig(
+        camera="tripod",
+        camera_distance_m=(1.2, 2.0),
+        tremor_m=0.002,
+        crop_margin_px=4,
+        noise=SensorNoiseConfig(),
+        motion="robot",
+    ),
+    support_min_size=4.0,
+)
+DATASET_PROFILES = {
+    "pm_videos": PROFILES,
+    "reart_videos": {
+        "quick": GeneratorConfig(profile="quick", **_REART),
+        # 30 instances per category: 24 train, 6 test, 2 videos each, 100 frames
+        "paper": GeneratorConfig(
+            profile="paper", train=SplitPlan(24, 2, 100), test=SplitPlan(6, 2, 100), **_REART
+        ),
+    },
+    "robotarm_videos": {
+        # one robot: its train and test videos differ in motion and viewpoint, not in instance
+        "quick": GeneratorConfig(
+            profile="quick", train=SplitPlan(1, 2, 30), test=SplitPlan(1, 2, 30), **_ROBOT
+        ),
+        "paper": GeneratorConfig(
+            profile="paper", train=SplitPlan(1, 20, 100), test=SplitPlan(1, 10, 100), **_ROBOT
+        ),
+    },
+}
 
-def profile_config(profile: str, **overrides) -> GeneratorConfig:
-    """The configuration of a named profile with some fields replaced.
+
+def profile_config(profile: str, dataset: str = "pm_videos", **overrides) -> GeneratorConfig:
+    """The configuration of a named profile of a dataset, with some fields replaced.
 
     Raises:
-        ValueError: for an unknown profile.
+        ValueError: for an unknown dataset or profile.
     """
-    if profile not in PROFILES:
-        raise ValueError(f"unknown profile {profile!r}; known: {', '.join(PROFILES)}")
-    return dataclasses.replace(PROFILES[profile], **overrides)
+    if dataset not in DATASET_PROFILES:
+        raise ValueError(f"unknown dataset {dataset!r}; known: {', '.join(DATASET_PROFILES)}")
+    profiles = DATASET_PROFILES[dataset]
+    if profile not in profiles:
+        raise ValueError(f"unknown profile {profile!r}; known: {', '.join(profiles)}")
+    return dataclasses.replace(profiles[profile], **overrides)

@@ -22,9 +22,9 @@ from datasets.config import GeneratorConfig
 from datasets.config_io import to_dict, to_json
 from datasets.jobs import run_jobs
 from datasets.lock import LockedError, exclusive
-from datasets.partnet_loader import PartNetError, load_partnet
+from datasets.objects import family, resolve_urdf
+from datasets.partnet_loader import PartNetError, load_partnet, load_urdf
 from datasets.partnet_writer import write_partnet_dir
-from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
 from datasets.splits import split_instances
 from datasets.storage import Location
 from datasets.store import (
@@ -55,7 +55,17 @@ def video_id(category: str, instance_id: str, index: int) -> str:
 def _instance_ids(cfg: GeneratorConfig, category: str) -> list[str]:
     if cfg.partnet_root is not None:
         return sorted(cfg.partnet_ids)
-    return [f"{i:04d}" for i in range(N_INSTANCES)]
+    if cfg.urdf is not None:
+        return [Path(cfg.urdf.split(":")[-1]).stem]
+    return [f"{i:04d}" for i in range(family(cfg.dataset).n_instances)]
+
+
+def _splits(cfg: GeneratorConfig, category: str) -> dict[str, list[str]]:
+    """Instances per split; a robot (one instance) is in both, its videos differ."""
+    ids = _instance_ids(cfg, category)
+    if cfg.urdf is not None:
+        return {"train": ids, "test": ids}
+    return split_instances(category, ids)
 
 
 def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> None:
@@ -67,12 +77,19 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
     """
     if not cfg.categories:
         raise GenerationError("no category to generate")
-    if cfg.partnet_root is None:
-        unknown = [c for c in cfg.categories if c not in CATEGORIES]
+    if cfg.urdf is not None:
+        try:
+            load_urdf(resolve_urdf(cfg.urdf), cfg.categories[0], merge_joints=cfg.merge_joints)
+        except (PartNetError, ValueError) as exc:
+            raise GenerationError(str(exc)) from None
+    elif cfg.partnet_root is None:
+        try:
+            known = family(cfg.dataset).categories
+        except ValueError as exc:
+            raise GenerationError(str(exc)) from None
+        unknown = [c for c in cfg.categories if c not in known]
         if unknown:
-            raise GenerationError(
-                f"unknown category {unknown[0]!r}; known: {', '.join(CATEGORIES)}"
-            )
+            raise GenerationError(f"unknown category {unknown[0]!r}; known: {', '.join(known)}")
     else:
         if len(cfg.categories) != 1:
             raise GenerationError("with --partnet-root give exactly one --category")
@@ -84,7 +101,7 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
             except PartNetError as exc:
                 raise GenerationError(str(exc)) from None
     for category in cfg.categories:
-        splits = split_instances(category, _instance_ids(cfg, category))
+        splits = _splits(cfg, category)
         for name, plan in (("train", cfg.train), ("test", cfg.test)):
             if plan.instances > len(splits[name]):
                 raise GenerationError(
@@ -118,15 +135,18 @@ def plan_jobs(
     config_json = to_json(cfg)
     splits, jobs = {}, []
     for category in cfg.categories:
-        split = split_instances(category, _instance_ids(cfg, category))
+        split = _splits(cfg, category)
         splits[category] = split
+        first_index = 0  # a robot's test videos follow its train videos (other motions, views)
         for name, plan in (("train", cfg.train), ("test", cfg.test)):
             for instance in split[name][: plan.instances]:
-                if cfg.partnet_root is None:
+                if cfg.urdf is not None:
+                    object_dir = resolve_urdf(cfg.urdf)
+                elif cfg.partnet_root is None:
                     object_dir = out / "objects" / category / instance
                 else:
                     object_dir = Path(cfg.partnet_root).resolve() / instance
-                for index in range(plan.videos_per_instance):
+                for index in range(first_index, first_index + plan.videos_per_instance):
                     jobs.append(
                         VideoJob(
                             store=str(out),
@@ -141,6 +161,8 @@ def plan_jobs(
                             render_threads=render_threads,
                         )
                     )
+            if cfg.urdf is not None:
+                first_index += plan.videos_per_instance
     return splits, jobs
 
 
@@ -214,7 +236,8 @@ def _generate_locked(cfg, out: Location, overwrite, executor, progress, render_t
                 "videos_planned": [j.video_id for j in jobs],
             },
         )
-    if cfg.partnet_root is None:
+    if cfg.partnet_root is None and cfg.urdf is None:
+        make_object = family(cfg.dataset).make_object
         for job in jobs:
             target = Location.of(job.object_dir)
             if not (target / "mobility.urdf").is_file():

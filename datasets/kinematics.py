@@ -56,10 +56,15 @@ class SapienKinematics:
         self._part_links = [links[p.root_link] for p in obj.parts]
         active = [j.name for j in self._art.get_active_joints()]
         ours = [j.name for j in obj.joints]
-        if sorted(active) != sorted(ours):
+        if sorted(active) != sorted(ours + list(obj.merged_joints)):
             raise ValueError(f"SAPIEN's active joints {active} differ from the URDF's {ours}")
-        # our joint order -> SAPIEN's qpos order
-        self._perm = np.array([ours.index(name) for name in active], dtype=np.int64)
+        # SAPIEN's qpos = [our joint states..., merged joints' held values][perm]
+        held = list(obj.merged_joints)
+        self._perm = np.array(
+            [ours.index(n) if n in ours else len(ours) + held.index(n) for n in active],
+            dtype=np.int64,
+        )
+        self._held = np.array([obj.merged_joints[n] for n in held], dtype=np.float64)
 
     def link_poses(self, qpos: np.ndarray) -> np.ndarray:
         """Poses of every part's root link for one joint state.
@@ -70,7 +75,8 @@ class SapienKinematics:
         Returns:
             (K, 4, 4) float64 ``object_from_link``.
         """
-        self._art.set_qpos(np.asarray(qpos, dtype=np.float32)[self._perm])
+        full = np.concatenate([np.asarray(qpos, dtype=np.float64), self._held])
+        self._art.set_qpos(full.astype(np.float32)[self._perm])
         out = np.empty((len(self._part_links), 4, 4))
         for k, link in enumerate(self._part_links):
             m = link.entity_pose.to_transformation_matrix().astype(np.float64)

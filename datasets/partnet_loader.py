@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from datasets.render.base import MeshArrays
-from datasets.transforms import apply, from_urdf_origin, make_pose
+from datasets.transforms import apply, axis_motion, from_urdf_origin, make_pose
 
 MOVING_TYPES = ("revolute", "prismatic")
 
@@ -56,6 +56,7 @@ class Joint:
         parent_from_joint: (4, 4) float64, the joint frame in the parent part's root-link frame.
         axis: (3,) float64 unit vector in the joint frame.
         lower, upper: limits, radians or metres.
+        velocity: the URDF's velocity limit (rad/s or m/s), when it gives one.
     """
 
     name: str
@@ -66,6 +67,7 @@ class Joint:
     axis: np.ndarray
     lower: float
     upper: float
+    velocity: float | None = None
 
     @property
     def rest(self) -> float:
@@ -84,6 +86,8 @@ class ArticulatedObject:
         urdf_path: its ``mobility.urdf``.
         parts: the parts, in table order.
         joints: the moving joints, in URDF order.
+        merged_joints: moving joints merged into their parent part, name -> the state they
+            are held at.
     """
 
     category: str
@@ -92,6 +96,7 @@ class ArticulatedObject:
     urdf_path: Path
     parts: tuple[Part, ...]
     joints: tuple[Joint, ...]
+    merged_joints: dict[str, float] = field(default_factory=dict)
 
     @property
     def part_names(self) -> list[str]:
@@ -203,13 +208,45 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
     urdf_path = directory / "mobility.urdf"
     if not urdf_path.is_file():
         raise PartNetError(f"{directory} has no mobility.urdf (not a PartNet-Mobility model)")
+    category = (category or _category_of(directory) or "").lower()
+    if not category:
+        raise PartNetError(f"{directory}: no category given and meta.json names none")
+    labels = _read_semantics(directory / "semantics.txt")
+    return load_urdf(urdf_path, category, directory.name, labels)
+
+
+def load_urdf(
+    urdf_path: str | Path,
+    category: str,
+    instance_id: str | None = None,
+    labels: dict[str, str] | None = None,
+    merge_joints: tuple[str, ...] = (),
+) -> ArticulatedObject:
+    """Read any URDF (meshes referenced relative to it) into an :class:`ArticulatedObject`.
+
+    Args:
+        urdf_path: the URDF file.
+        category: our category name.
+        instance_id: defaults to the URDF's file stem.
+        labels: link name -> part name (PartNet-Mobility's semantics.txt); default link names.
+        merge_joints: moving joints to treat as fixed at their rest state (for example a
+            robot's finger joints, merged into its hand).
+
+    Raises:
+        PartNetError: with one sentence saying what is missing or malformed.
+    """
+    urdf_path = Path(urdf_path)
+    directory = urdf_path.parent
+    labels = labels or {}
+    if not urdf_path.is_file():
+        raise PartNetError(f"{urdf_path} does not exist")
     try:
         robot = ET.parse(urdf_path).getroot()
     except ET.ParseError as exc:
         raise PartNetError(f"{urdf_path} is not valid XML: {exc}") from exc
-    category = (category or _category_of(directory) or "").lower()
-    if not category:
-        raise PartNetError(f"{directory}: no category given and meta.json names none")
+    unknown = set(merge_joints) - {el.get("name") for el in robot.findall("joint")}
+    if unknown:
+        raise PartNetError(f"{urdf_path} has no joint named {sorted(unknown)[0]!r} to merge")
 
     link_names = [el.get("name") for el in robot.findall("link")]
     joints_el = robot.findall("joint")
@@ -227,6 +264,7 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
     children: dict[str, list[tuple[str, ET.Element]]] = {n: [] for n in link_names}
     for el in joints_el:
         children[el.find("parent").get("link")].append((el.find("child").get("link"), el))
+    merged: dict[str, float] = {}
     part_root = {roots[0]: roots[0]}
     root_from_link = {roots[0]: make_pose()}
     order = [roots[0]]
@@ -235,9 +273,17 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
         link = stack.pop(0)
         for child, el in children[link]:
             jtype = el.get("type")
-            if jtype == "fixed":
+            if jtype == "fixed" or el.get("name") in merge_joints:
                 part_root[child] = part_root[link]
-                root_from_link[child] = root_from_link[link] @ _origin(el.find("origin"))
+                motion = make_pose()
+                if jtype != "fixed":
+                    merged[el.get("name")] = _rest_of(el, urdf_path)
+                    motion = axis_motion(
+                        "revolute" if jtype == "continuous" else jtype,
+                        _axis_of(el, urdf_path),
+                        merged[el.get("name")],
+                    )
+                root_from_link[child] = root_from_link[link] @ _origin(el.find("origin")) @ motion
             elif jtype in (*MOVING_TYPES, "continuous"):
                 part_root[child] = child
                 root_from_link[child] = make_pose()
@@ -247,9 +293,8 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
             stack.append(child)
 
     # Parts: the root's part, then each moving joint's child part in URDF joint order.
-    moving = [el for el in joints_el if el.get("type") != "fixed"]
+    moving = [el for el in joints_el if el.get("type") != "fixed" and el.get("name") not in merged]
     part_roots = [roots[0]] + [el.find("child").get("link") for el in moving]
-    labels = _read_semantics(directory / "semantics.txt")
     parts = []
     for proot in part_roots:
         members = tuple(n for n in order if part_root[n] == proot)
@@ -275,22 +320,11 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
     joints = []
     for el in moving:
         parent_link, child_link = el.find("parent").get("link"), el.find("child").get("link")
-        jtype = el.get("type")
-        axis = _floats(
-            el.find("axis").get("xyz") if el.find("axis") is not None else None, (1, 0, 0)
-        )
-        if np.linalg.norm(axis) < 1e-12:
-            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has a zero axis")
-        axis = axis / np.linalg.norm(axis)
+        jtype = "revolute" if el.get("type") == "continuous" else el.get("type")
+        axis = _axis_of(el, urdf_path)
+        lower, upper = _limits_of(el, urdf_path)
         limit = el.find("limit")
-        if jtype == "continuous":
-            jtype, lower, upper = "revolute", -np.pi, np.pi
-        elif limit is None or limit.get("lower") is None or limit.get("upper") is None:
-            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has no limits")
-        else:
-            lower, upper = float(limit.get("lower")), float(limit.get("upper"))
-        if not lower <= upper:
-            raise PartNetError(f"{urdf_path}: joint {el.get('name')} has lower > upper")
+        velocity = limit.get("velocity") if limit is not None else None
         joints.append(
             Joint(
                 name=el.get("name"),
@@ -301,9 +335,39 @@ def load_partnet(directory: str | Path, category: str | None = None) -> Articula
                 axis=axis,
                 lower=lower,
                 upper=upper,
+                velocity=float(velocity) if velocity is not None else None,
             )
         )
-    instance_id = directory.name
     return ArticulatedObject(
-        category, instance_id, directory, urdf_path, tuple(parts), tuple(joints)
+        category,
+        instance_id or urdf_path.stem,
+        directory,
+        urdf_path,
+        tuple(parts),
+        tuple(joints),
+        merged_joints=merged,
     )
+
+
+def _axis_of(el: ET.Element, urdf_path: Path) -> np.ndarray:
+    axis = _floats(el.find("axis").get("xyz") if el.find("axis") is not None else None, (1, 0, 0))
+    if np.linalg.norm(axis) < 1e-12:
+        raise PartNetError(f"{urdf_path}: joint {el.get('name')} has a zero axis")
+    return axis / np.linalg.norm(axis)
+
+
+def _limits_of(el: ET.Element, urdf_path: Path) -> tuple[float, float]:
+    if el.get("type") == "continuous":
+        return -np.pi, np.pi
+    limit = el.find("limit")
+    if limit is None or limit.get("lower") is None or limit.get("upper") is None:
+        raise PartNetError(f"{urdf_path}: joint {el.get('name')} has no limits")
+    lower, upper = float(limit.get("lower")), float(limit.get("upper"))
+    if not lower <= upper:
+        raise PartNetError(f"{urdf_path}: joint {el.get('name')} has lower > upper")
+    return lower, upper
+
+
+def _rest_of(el: ET.Element, urdf_path: Path) -> float:
+    lower, upper = _limits_of(el, urdf_path)
+    return float(np.clip(0.0, lower, upper))

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from datasets.camera import Intrinsics, backproject
+
+NOT_OBJECT = 255
+"""Label of a cropped point that is not on the object (support, clutter)."""
 
 
 def sample_object_points(
@@ -14,10 +18,14 @@ def sample_object_points(
     n_points: int,
     intr: Intrinsics,
     rng: np.random.Generator,
+    crop_margin_px: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Back-project the object's pixels and sample a fixed number of them.
 
-    The object's pixels are those with a part id in [0, n_parts) and a depth. With at least
+    The object's pixels are those with a part id in [0, n_parts) and a depth. With
+    ``crop_margin_px`` > 0 the crop is the object's mask grown by that many pixels, so it also
+    holds some support and clutter pixels, as a real crop from an instance mask does; their
+    label is :data:`NOT_OBJECT`. With at least
     ``n_points`` such pixels they are sampled without replacement, otherwise every pixel is kept
     and the rest drawn with replacement.
 
@@ -31,19 +39,25 @@ def sample_object_points(
 
     Returns:
         points (N, 3) float32 metres in the camera frame, and labels (N,) uint8 part indices
+        (NOT_OBJECT for a support or clutter point)
         (ground truth: for scoring and training only).
 
     Raises:
         ValueError: when no pixel of the object is visible.
     """
-    pixels = np.argwhere((part_id >= 0) & (part_id < n_parts) & (depth > 0))
-    if len(pixels) == 0:
+    on_object = (part_id >= 0) & (part_id < n_parts)
+    if not (on_object & (depth > 0)).any():
         raise ValueError("the object is not visible in this frame")
+    crop = on_object
+    if crop_margin_px > 0:
+        crop = ndimage.binary_dilation(on_object, iterations=crop_margin_px)
+    pixels = np.argwhere(crop & (depth > 0))
     if len(pixels) >= n_points:
         chosen = rng.choice(len(pixels), size=n_points, replace=False)
     else:
         extra = rng.choice(len(pixels), size=n_points - len(pixels), replace=True)
         chosen = np.concatenate([np.arange(len(pixels)), extra])
     pixels = pixels[chosen]
-    labels = part_id[pixels[:, 0], pixels[:, 1]].astype(np.uint8)
+    ids = part_id[pixels[:, 0], pixels[:, 1]]
+    labels = np.where((ids >= 0) & (ids < n_parts), ids, NOT_OBJECT).astype(np.uint8)
     return backproject(depth, pixels, intr), labels

@@ -95,6 +95,7 @@ def camera_trajectory(
     n_frames: int,
     cfg: TrajectoryConfig,
     rng: np.random.Generator,
+    distance_m: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """(T, 4, 4) ``world_from_camera`` orbiting the object and looking at it.
 
@@ -106,6 +107,8 @@ def camera_trajectory(
         n_frames: T.
         cfg: ranges.
         rng: the video's generator.
+        distance_m: an absolute range of the start distance, metres, instead of one relative
+            to the object's size (a hand-held camera's 0.3-0.7 m).
     """
     front_yaw = np.arctan2(world_from_object[1, 1], world_from_object[0, 1])
     az0 = front_yaw + np.deg2rad(rng.uniform(*cfg.azimuth_deg))
@@ -115,6 +118,8 @@ def camera_trajectory(
     el_lo, el_hi = np.deg2rad(cfg.elevation_deg[0]), np.deg2rad(cfg.elevation_deg[1])
     el1 = float(np.clip(el1, el_lo, el_hi))
     d0 = radius / np.sin(half_fov) * rng.uniform(*cfg.distance_factor)
+    if distance_m is not None:  # an absolute range (a hand-held camera), drawn all the same
+        d0 = rng.uniform(*distance_m)
     d1 = d0 * (1 + rng.uniform(-cfg.distance_jitter, cfg.distance_jitter))
     aim0 = rng.uniform(-1, 1, 3) * cfg.target_jitter * radius
     aim1 = rng.uniform(-1, 1, 3) * cfg.target_jitter * radius
@@ -129,3 +134,109 @@ def camera_trajectory(
         )
         poses[t] = look_at(eye, target)
     return poses
+
+
+@dataclass(frozen=True)
+class RobotMotionConfig:
+    """How a robot arm moves: random reaching motions and single-joint sweeps.
+
+    Attributes:
+        sweep_share: probability that a segment sweeps one joint (the others hold still)
+            instead of reaching a random configuration with all joints.
+        limit_margin: share of each joint's range kept clear of its limits.
+        velocity_share: peak joint speed as a share of the URDF velocity limit.
+        default_velocity: rad/s or m/s for a joint whose URDF gives no limit.
+        pause_frames: frames held still between segments (at most).
+    """
+
+    sweep_share: float = 0.35
+    limit_margin: float = 0.1
+    velocity_share: float = 0.4
+    default_velocity: float = 1.0
+    pause_frames: int = 5
+
+
+def robot_trajectory(
+    limits: np.ndarray,
+    velocity: np.ndarray,
+    n_frames: int,
+    fps: float,
+    cfg: RobotMotionConfig,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """(T, J) joint states of a robot at work, within joint and velocity limits.
+
+    Segments ease between configurations (quintic smoothstep, whose peak speed is 15/8 of the
+    mean); each lasts long enough that no joint exceeds ``velocity_share`` of its limit.
+
+    Args:
+        limits: (J, 2) lower and upper limits.
+        velocity: (J,) URDF velocity limits (NaN where none is given).
+        n_frames: T.
+        fps: frames per second.
+        cfg: the motion mix.
+        rng: the video's generator.
+    """
+    lo, hi = limits[:, 0], limits[:, 1]
+    margin = cfg.limit_margin * (hi - lo)
+    lo, hi = lo + margin, hi - margin
+    vmax = np.where(np.isfinite(velocity), velocity, cfg.default_velocity) * cfg.velocity_share
+    q = rng.uniform(lo, hi)
+    out = [q]
+    while len(out) < n_frames:
+        target = q.copy()
+        if rng.random() < cfg.sweep_share:
+            j = rng.integers(len(q))
+            target[j] = lo[j] if q[j] - lo[j] > hi[j] - q[j] else hi[j]  # sweep to the far side
+        else:
+            target = rng.uniform(lo, hi)
+        duration = float(np.max(15 / 8 * np.abs(target - q) / vmax))  # seconds
+        steps = max(2, int(np.ceil(duration * fps)) + 1)
+        segment = smooth_knots(np.stack([q, target]), steps)[1:]
+        out.extend(segment)
+        out.extend([target] * int(rng.integers(0, cfg.pause_frames + 1)))
+        q = target
+    return np.asarray(out[:n_frames])
+
+
+def tripod_camera_trajectory(
+    target: np.ndarray,
+    distance_m: tuple[float, float],
+    elevation_deg: tuple[float, float],
+    azimuth_deg: tuple[float, float],
+    jitter_m: float,
+    n_frames: int,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """(T, 4, 4) ``world_from_camera`` of a camera on a tripod, with small smooth jitter.
+
+    Args:
+        target: (3,) the point the camera looks at, world frame.
+        distance_m, elevation_deg, azimuth_deg: ranges the fixed placement is drawn from
+            (azimuth in the world frame, degrees).
+        jitter_m: amplitude of the eye's and aim's smooth wobble, metres.
+        n_frames: T.
+        rng: the video's generator.
+    """
+    dist = rng.uniform(*distance_m)
+    el, az = np.deg2rad(rng.uniform(*elevation_deg)), np.deg2rad(rng.uniform(*azimuth_deg))
+    eye0 = target + dist * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    wobble = smooth_knots(rng.uniform(-jitter_m, jitter_m, size=(4, 6)), n_frames)
+    poses = np.empty((n_frames, 4, 4))
+    for t in range(n_frames):
+        poses[t] = look_at(eye0 + wobble[t, :3], target + wobble[t, 3:])
+    return poses
+
+
+def handheld_jitter(poses: np.ndarray, jitter_m: float, jitter_deg: float, rng) -> np.ndarray:
+    """A hand's tremor on a smooth camera path: small smooth random offsets of position and
+    orientation (a few knots per second of video), applied in the camera frame."""
+    n = len(poses)
+    knots = max(4, n // 5)
+    shift = smooth_knots(rng.uniform(-jitter_m, jitter_m, size=(knots, 3)), n)
+    tilt = smooth_knots(np.deg2rad(rng.uniform(-jitter_deg, jitter_deg, size=(knots, 3))), n)
+    out = poses.copy()
+    for t in range(n):
+        delta = make_pose(Rotation.from_rotvec(tilt[t]).as_matrix(), shift[t])
+        out[t] = poses[t] @ delta
+    return out

@@ -12,14 +12,23 @@ import numpy as np
 
 from datasets.config import GeneratorConfig
 from datasets.config_io import from_dict
+from datasets.distractors import make_distractors
 from datasets.kinematics import SapienKinematics
 from datasets.part_frames import compute_part_frames
-from datasets.partnet_loader import ArticulatedObject, load_partnet
+from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
 from datasets.render.raycast import RaycastRenderer, SupportRect
 from datasets.sampling import sample_object_points
+from datasets.sensor_noise import apply_sensor_noise
 from datasets.storage import Location
 from datasets.store import DEPTH_UNIT_M, write_video
-from datasets.trajectory import camera_trajectory, joint_trajectory, object_placement
+from datasets.trajectory import (
+    camera_trajectory,
+    handheld_jitter,
+    joint_trajectory,
+    object_placement,
+    robot_trajectory,
+    tripod_camera_trajectory,
+)
 from datasets.transforms import invert
 
 
@@ -103,11 +112,20 @@ def _load_object(object_dir: str, category: str) -> tuple[ArticulatedObject, Sap
 def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
-    obj, kin = _load_object(job.object_dir, job.category)
+    scene = cfg.scene
+    if cfg.urdf is not None:
+        obj = load_urdf(job.object_dir, job.category, job.instance_id, None, cfg.merge_joints)
+        kin = SapienKinematics(obj)
+    else:
+        obj, kin = _load_object(job.object_dir, job.category)
     rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index)
     T, K, intr = job.n_frames, len(obj.parts), cfg.intrinsics
 
-    qpos = joint_trajectory(obj.limits, T, cfg.trajectory, rng)
+    if scene.motion == "robot":
+        velocity = np.array([j.velocity if j.velocity else np.nan for j in obj.joints])
+        qpos = robot_trajectory(obj.limits, velocity, T, cfg.fps, scene.robot, rng)
+    else:
+        qpos = joint_trajectory(obj.limits, T, cfg.trajectory, rng)
     object_from_links = kin.trajectory_link_poses(qpos)
     frames = compute_part_frames(obj, kin.link_poses(obj.rest_qpos))
     world_from_object = object_placement(cfg.trajectory, rng)
@@ -117,11 +135,38 @@ def run_video_job(job: VideoJob) -> str:
     lo, hi = _world_vertices_extremes(obj, world_from_links)
     centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
     half_fov = min(np.arctan(intr.width / 2 / intr.fx), np.arctan(intr.height / 2 / intr.fy))
-    world_from_camera = camera_trajectory(
-        world_from_object, centre, radius, half_fov, T, cfg.trajectory, rng
-    )
+    if scene.camera == "tripod":
+        front = np.degrees(np.arctan2(world_from_object[1, 0], world_from_object[0, 0]))
+        world_from_camera = tripod_camera_trajectory(
+            centre,
+            scene.camera_distance_m,
+            cfg.trajectory.elevation_deg,
+            (front - 70.0, front + 70.0),
+            scene.tremor_m,
+            T,
+            rng,
+        )
+    else:
+        distance = scene.camera_distance_m if scene.camera == "handheld" else None
+        world_from_camera = camera_trajectory(
+            world_from_object,
+            centre,
+            radius,
+            half_fov,
+            T,
+            cfg.trajectory,
+            rng,
+            distance_m=distance,
+        )
+        if scene.camera == "handheld":
+            world_from_camera = handheld_jitter(
+                world_from_camera, scene.tremor_m, scene.tremor_deg, rng
+            )
     side = max(cfg.support_min_size, 6 * radius)
-    renderer = _make_renderer(cfg, obj, SupportRect(side, side), job.render_threads)
+    clutter = make_distractors(
+        rng, scene.distractors, centre[:2], keep_out=radius, spread=0.5 * radius + 0.05
+    )
+    renderer = _make_renderer(cfg, obj, SupportRect(side, side), job.render_threads, clutter)
 
     points = np.empty((T, cfg.n_points, 3), np.float32)
     labels = np.empty((T, cfg.n_points), np.uint8)
@@ -131,13 +176,16 @@ def run_video_job(job: VideoJob) -> str:
     for t in range(T):
         camera_from_world = invert(world_from_camera[t])
         out = renderer.render(camera_from_world, world_from_links[t])
+        sensed = out.depth
+        if scene.noise is not None:
+            sensed = apply_sensor_noise(out.depth, out.part_id, intr, rng, scene.noise)
         try:
             points[t], labels[t] = sample_object_points(
-                out.depth, out.part_id, K, cfg.n_points, intr, rng
+                sensed, out.part_id, K, cfg.n_points, intr, rng, scene.crop_margin_px
             )
         except ValueError as exc:
             raise RuntimeError(f"video {job.video_id} frame {t}: {exc}") from exc
-        depth[t] = np.round(out.depth / DEPTH_UNIT_M).astype(np.uint16)
+        depth[t] = np.round(sensed / DEPTH_UNIT_M).astype(np.uint16)
         part_image[t] = out.part_id
         poses[t] = camera_from_world @ world_from_links[t] @ frames.link_from_part
 
@@ -156,6 +204,9 @@ def run_video_job(job: VideoJob) -> str:
         "depth_unit_m": DEPTH_UNIT_M,
         "renderer": cfg.renderer,
         "support": {"type": "rectangle", "size_m": [side, side], "plane": "world z = 0"},
+        "distractors": scene.distractors,
+        "sensor_noise": scene.noise is not None,
+        "crop_margin_px": scene.crop_margin_px,
         "object_dir": job.object_dir.removeprefix(job.store.rstrip("/") + "/"),
     }
     obs = {
@@ -178,11 +229,15 @@ def run_video_job(job: VideoJob) -> str:
 
 
 def _make_renderer(
-    cfg: GeneratorConfig, obj: ArticulatedObject, support: SupportRect, threads: int
+    cfg: GeneratorConfig, obj: ArticulatedObject, support: SupportRect, threads: int, clutter
 ):
     meshes = [p.mesh for p in obj.parts]
     if cfg.renderer == "raycast":
-        return RaycastRenderer(meshes, support, cfg.intrinsics, threads=threads)
+        return RaycastRenderer(
+            meshes, support, cfg.intrinsics, threads=threads, static_meshes=clutter
+        )
+    if clutter:
+        raise ValueError("distractors are rendered by the raycast renderer only")
     if cfg.renderer == "sapien":
         from datasets.render.sapien_camera import SapienRenderer
 

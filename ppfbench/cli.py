@@ -23,6 +23,8 @@ app = typer.Typer(
 )
 generate_app = typer.Typer(no_args_is_help=True, help="Generate a dataset as a Zarr store.")
 app.add_typer(generate_app, name="generate")
+import_app = typer.Typer(no_args_is_help=True, help="Convert real annotated data into a store.")
+app.add_typer(import_app, name="import")
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -96,9 +98,6 @@ def generate_pm_videos(
     ] = None,
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
-    from datasets.config import profile_config
-    from datasets.generate import GenerationError, check_request, generate
-
     overrides: dict = {"seed": seed, "renderer": renderer}
     if categories:
         overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
@@ -108,8 +107,27 @@ def generate_pm_videos(
         overrides["partnet_root"] = str(partnet_root.resolve())
         overrides["categories"] = (category.lower(),)
         overrides["partnet_ids"] = tuple(i.strip() for i in (ids or "").split(",") if i.strip())
+    _run_generation(
+        "pm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
+    )
+
+
+def _run_generation(
+    dataset: str,
+    profile: str,
+    out: str,
+    overrides: dict,
+    workers: int,
+    executor_kind: str,
+    address: str | None,
+    overwrite: bool,
+) -> None:
+    """Check the request, start the executor, generate, report."""
+    from datasets.config import profile_config
+    from datasets.generate import GenerationError, check_request, generate
+
     try:
-        cfg = profile_config(profile, **overrides)
+        cfg = profile_config(profile, dataset, **overrides)
         check_request(cfg, out)  # before an executor (perhaps a Ray cluster) is started
     except (ValueError, GenerationError) as exc:
         fail(str(exc))
@@ -120,7 +138,7 @@ def generate_pm_videos(
             out,
             overwrite=overwrite,
             executor=executor,
-            progress=_progress(f"pm-videos {profile}"),
+            progress=_progress(f"{dataset} {profile}"),
             render_threads=1 if executor is not None else 0,
         )
     except GenerationError as exc:
@@ -132,6 +150,92 @@ def generate_pm_videos(
         f"{out}: {result['written']} videos written, {result['skipped']} already there, "
         f"{result['planned']} planned"
     )
+
+
+_Out = Annotated[str, typer.Option(help="The store to write: a path or an fsspec URL.")]
+_Profile = Annotated[str, typer.Option(help="quick or paper.")]
+_Seed = Annotated[int, typer.Option(help="Store seed.")]
+_Workers = Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")]
+_Executor = Annotated[str, typer.Option("--executor", help="local (a process pool) or ray.")]
+_Address = Annotated[
+    str | None, typer.Option(help="An existing Ray cluster (with --executor ray).")
+]
+_Overwrite = Annotated[bool, typer.Option(help="Replace an existing store.")]
+
+
+@generate_app.command("reart-videos")
+def generate_reart_videos(
+    out: _Out,
+    profile: _Profile = "quick",
+    seed: _Seed = 0,
+    categories: Annotated[
+        str | None, typer.Option(help="Comma-separated categories (default: all five).")
+    ] = None,
+    workers: _Workers = 2,
+    executor_kind: _Executor = "local",
+    address: _Address = None,
+    overwrite: _Overwrite = False,
+) -> None:
+    """Generate ReArt-Videos: small everyday objects with a consumer depth sensor's noise,
+    a table with clutter, and a hand-held camera."""
+    overrides: dict = {"seed": seed}
+    if categories:
+        overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
+    _run_generation(
+        "reart_videos", profile, out, overrides, workers, executor_kind, address, overwrite
+    )
+
+
+@generate_app.command("robotarm-videos")
+def generate_robotarm_videos(
+    out: _Out,
+    profile: _Profile = "quick",
+    seed: _Seed = 0,
+    urdf: Annotated[
+        str | None,
+        typer.Option(help="Another robot's URDF (default: mani-skill's Franka Panda)."),
+    ] = None,
+    merge_joints: Annotated[
+        str | None,
+        typer.Option(help="Comma-separated joints merged into their parent (e.g. fingers)."),
+    ] = None,
+    category: Annotated[str | None, typer.Option(help="Name of the robot (with --urdf).")] = None,
+    workers: _Workers = 2,
+    executor_kind: _Executor = "local",
+    address: _Address = None,
+    overwrite: _Overwrite = False,
+) -> None:
+    """Generate RobotArm-Videos: a robot arm at work seen by a camera on a tripod."""
+    overrides: dict = {"seed": seed}
+    if urdf is not None:
+        overrides["urdf"] = _absolute(urdf) if ":" not in urdf or Path(urdf).exists() else urdf
+        overrides["merge_joints"] = tuple(
+            j.strip() for j in (merge_joints or "").split(",") if j.strip()
+        )
+        overrides["categories"] = (category or Path(urdf.split(":")[-1]).stem,)
+    _run_generation(
+        "robotarm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
+    )
+
+
+@import_app.command("reart")
+def import_reart_command(
+    root: Annotated[
+        Path, typer.Option(help="The ReArt/AKB-48 annotation root (one folder per video).")
+    ],
+    out: Annotated[Path, typer.Option(help="The store to write.")],
+    n_points: Annotated[int, typer.Option(help="Points per frame.")] = 3072,
+    seed: Annotated[int, typer.Option(help="Point sampling seed.")] = 0,
+    overwrite: _Overwrite = False,
+) -> None:
+    """Import real ReArt / AKB-48 style data (per-frame JSON, depth PNGs, urdf_metas.json)."""
+    from datasets.import_reart import ReartImportError, import_reart
+
+    try:
+        result = import_reart(root, out, n_points=n_points, seed=seed, overwrite=overwrite)
+    except (ReartImportError, ValueError) as exc:
+        fail(str(exc))
+    typer.echo(f"{out}: {result}")
 
 
 @app.command()

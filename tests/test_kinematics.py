@@ -90,3 +90,23 @@ def test_link_poses_are_float64_rotations(tmp_path):
     for pose in poses:
         np.testing.assert_allclose(pose[:3, :3].T @ pose[:3, :3], np.eye(3), atol=1e-12)
         assert np.linalg.det(pose[:3, :3]) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_sapien_matches_urdf_on_the_panda_with_its_fingers_merged():
+    from datasets.config import PANDA_FINGERS, PANDA_URDF
+    from datasets.objects import resolve_urdf
+    from datasets.partnet_loader import load_urdf
+
+    obj = load_urdf(resolve_urdf(PANDA_URDF), "panda", merge_joints=PANDA_FINGERS)
+    assert len(obj.parts) == 8 and len(obj.joints) == 7  # link0, links 1-7 (hand merged)
+    assert obj.merged_joints == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    kin = SapienKinematics(obj)
+    text = obj.urdf_path.read_text()
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        q = rng.uniform(obj.limits[:, 0], obj.limits[:, 1])
+        ours = kin.link_poses(q)
+        states = {j.name: float(v) for j, v in zip(obj.joints, q, strict=True)}
+        ref = urdf_fk(text, {**states, **obj.merged_joints})
+        for k, part in enumerate(obj.parts):
+            assert np.abs(ours[k] - ref[part.root_link]).max() < 1e-6

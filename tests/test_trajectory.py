@@ -53,3 +53,31 @@ def test_camera_elevation_distance_and_orbit():
         to_centre = -offsets / dist[:, None]
         cos = np.einsum("ti,ti->t", poses[:, :3, 2], to_centre)
         assert (cos > np.cos(np.deg2rad(5))).all()
+
+
+def test_robot_motion_respects_joint_and_velocity_limits():
+    from datasets.trajectory import RobotMotionConfig, robot_trajectory
+
+    limits = np.array([[-2.9, 2.9], [-1.76, 1.76], [-3.07, -0.07]])
+    velocity = np.array([2.175, 2.175, np.nan])
+    cfg = RobotMotionConfig()
+    for seed in range(10):
+        q = robot_trajectory(limits, velocity, 200, 15.0, cfg, np.random.default_rng(seed))
+        assert q.shape == (200, 3)
+        assert (q >= limits[:, 0]).all() and (q <= limits[:, 1]).all()
+        speed = np.abs(np.diff(q, axis=0)) * 15.0
+        vmax = np.where(np.isfinite(velocity), velocity, cfg.default_velocity)
+        assert (speed <= cfg.velocity_share * vmax + 1e-9).all()
+        assert (np.ptp(q, axis=0) > 0.2 * (limits[:, 1] - limits[:, 0])).any()  # it works
+
+
+def test_tripod_camera_stays_put_up_to_its_wobble():
+    from datasets.trajectory import tripod_camera_trajectory
+
+    target = np.array([0.3, 0.0, 0.5])
+    poses = tripod_camera_trajectory(
+        target, (1.2, 2.0), (20, 40), (-60, 60), 0.002, 50, np.random.default_rng(0)
+    )
+    dist = np.linalg.norm(poses[:, :3, 3] - target, axis=1)
+    assert (dist > 1.19).all() and (dist < 2.01).all()
+    assert np.ptp(poses[:, :3, 3], axis=0).max() <= 0.004 + 1e-9

@@ -69,6 +69,8 @@ class RaycastRenderer:
     Args:
         part_meshes: K meshes, each in its part's link frame.
         support: an optional support rectangle in the world plane z = 0; its pixels get part id K.
+        static_meshes: other objects in the scene (distractors), world frame; the i-th one's
+            pixels get part id K + 1 + i.
         intrinsics: the camera.
         max_depth: metres; farther hits read as no return (depth 0, background).
         threads: ray casting threads (0 = open3d's default, all cores).
@@ -81,9 +83,11 @@ class RaycastRenderer:
         intrinsics: Intrinsics,
         max_depth: float = 6.0,
         threads: int = 0,
+        static_meshes: list[MeshArrays] | None = None,
     ) -> None:
         self.intrinsics = intrinsics
         self._meshes = part_meshes
+        self._static = static_meshes or []
         self._support = support
         self._max_depth = max_depth
         self._threads = threads
@@ -116,6 +120,12 @@ class RaycastRenderer:
             verts = apply(camera_from_world @ world_from_links[k], mesh.vertices)
             all_verts.append(verts)
             scene.add_triangles(verts.astype(np.float32), mesh.faces.astype(np.uint32))
+        ids = list(range(n_parts))
+        for i, mesh in enumerate(self._static):
+            verts = apply(camera_from_world, mesh.vertices)
+            all_verts.append(verts)
+            scene.add_triangles(verts.astype(np.float32), mesh.faces.astype(np.uint32))
+            ids.append(n_parts + 1 + i)
         v0, v1, u0, u1 = self._object_window(np.concatenate(all_verts))
 
         depth = np.full((intr.height, intr.width), np.inf, dtype=np.float32)
@@ -127,8 +137,9 @@ class RaycastRenderer:
             rays = o3d.core.Tensor(np.ascontiguousarray(self._rays[v0:v1, u0:u1]))
             hits = scene.cast_rays(rays, nthreads=self._threads)
             t_hit = hits["t_hit"].numpy()
-            # Geometry ids were added in part order, so an id is a part id.
-            ids = hits["geometry_ids"].numpy().view(np.int32).astype(np.int16)
+            # Geometry ids were added in part order (then the distractors): map them to ids.
+            geometry = hits["geometry_ids"].numpy().view(np.int32)
+            ids = np.asarray(ids, np.int16)[np.clip(geometry, 0, None)]
             window_depth, window_id = depth[v0:v1, u0:u1], part_id[v0:v1, u0:u1]
             nearer = t_hit < window_depth  # a miss is inf and never nearer
             window_depth[nearer] = t_hit[nearer]
