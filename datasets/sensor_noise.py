@@ -483,8 +483,9 @@ def apply_sensor_noise(
             f" and {np.shape(part_id)}"
         )
     h, w = depth.shape
-    z = depth.astype(np.float32)  # a copy
-    valid = np.isfinite(z) & (z > 0) & (np.asarray(part_id) != BACKGROUND)
+    z = np.array(depth, dtype=np.float32, order="C")  # a C-ordered copy: flat views below
+    valid = np.isfinite(z) & (z > 0)
+    valid &= np.asarray(part_id) != BACKGROUND
     z[~valid] = 0
     z_flat, valid_flat = z.reshape(-1), valid.reshape(-1)  # views
     jump = cfg.discontinuity_m

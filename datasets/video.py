@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from datasets.config import GeneratorConfig
 from datasets.config_io import from_dict
@@ -68,10 +69,16 @@ def video_rng(seed: int, category: str, instance_id: str, video_index: int) -> n
 def _world_vertices_extremes(
     obj: ArticulatedObject, world_from_links: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Min and max (3,) of every part vertex over all frames, world frame."""
+    """Min and max (3,) of every part vertex over all frames, world frame.
+
+    Only the vertices of each part's convex hull are moved: the extremes of a mesh in any
+    direction are those of its hull (a robot link's 20k vertices have a few hundred on it).
+    """
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for k, part in enumerate(obj.parts):
         v = part.mesh.vertices
+        if len(v) > 64:
+            v = v[ConvexHull(v).vertices]
         world = np.einsum("tij,vj->tvi", world_from_links[:, k, :3, :3], v)
         world += world_from_links[:, k, None, :3, 3]
         lo = np.minimum(lo, world.min(axis=(0, 1)))

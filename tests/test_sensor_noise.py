@@ -319,6 +319,22 @@ def test_default_model_on_a_scene():
     assert (masked[202:208, 302:308] == 0).all()
 
 
+def test_memory_layout_does_not_matter():
+    depth = _scene()
+    ids = _ids(depth)
+    cfg = SensorNoiseConfig()
+    expected = apply_sensor_noise(depth, ids, INTR, np.random.default_rng(3), cfg)
+    fortran = apply_sensor_noise(
+        np.asfortranarray(depth.astype(np.float64)),
+        np.asfortranarray(ids),
+        INTR,
+        np.random.default_rng(3),
+        cfg,
+    )
+    np.testing.assert_array_equal(fortran, expected)
+    assert fortran.flags.c_contiguous
+
+
 def test_shapes_are_checked():
     with pytest.raises(ValueError, match="same shape"):
         apply_sensor_noise(
