@@ -102,7 +102,6 @@ import json
 import math
 import os
 import shutil
-import zlib
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
@@ -119,6 +118,7 @@ from datasets.sampling import sample_object_points
 from datasets.splits import TEST_FRACTION, split_instances
 from datasets.store import DEPTH_UNIT_M, create_store, write_video
 from datasets.transforms import apply, from_urdf_origin, invert, make_pose, orthonormalise
+from datasets.video import video_rng
 from metrics.joint_errors import joint_state_from_poses
 
 DATASET = "reart_real"
@@ -807,10 +807,7 @@ def _video(seq: _Sequence, n_points: int, seed: int, split: str, vid: str):
             }
         )
 
-    rng = np.random.default_rng(
-        np.random.SeedSequence([seed, zlib.crc32(seq.category.encode()),
-                                zlib.crc32(seq.name.encode()), 0])
-    )  # fmt: skip
+    rng = video_rng(seed, seq.category, seq.name, 0)
     points = np.empty((T, n_points, 3), np.float32)
     labels = np.empty((T, n_points), np.uint8)
     for t, frame in enumerate(frames):
@@ -870,15 +867,8 @@ def _video(seq: _Sequence, n_points: int, seed: int, split: str, vid: str):
 
 
 def _package_version() -> str:
-    try:
-        from datasets.generate import package_version
-    except ImportError:  # the generator's import chain is broken: the same lookup, here
-        from importlib.metadata import PackageNotFoundError, version
+    from datasets.generate import package_version  # late: generate imports the whole pipeline
 
-        try:
-            return version("ppfbench")
-        except PackageNotFoundError:
-            return "unknown"
     return package_version()
 
 
