@@ -470,6 +470,13 @@ def table4(
         dataset: the dataset of the measured rows.
     """
     title = "Table 4 — RobotArm-Videos (7 parts), reported (paper) and measured here"
+    # The paper files its robot as one category, "robot_arm": show our robot (the Panda, or
+    # whichever URDF made the store) under it, so measured rows sit beside the reported ones.
+    # Our rows have one part more: the static base (link 0) comes first; the paper's seven
+    # values are read as links 1-7.
+    summary = summary.copy()
+    mine = summary["dataset"] == dataset
+    summary.loc[mine, "category"] = "robot_arm"
     return _per_category_table("table4", title, dataset, summary, reported, TABLE4_METRICS)
 
 
