@@ -34,7 +34,11 @@ import zarr
 
 from datasets.storage import Location
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: every video carries a completion mark (VIDEO_COMPLETE); 1 had none."""
+READABLE_VERSIONS = (1, 2)
+"""Version 1 stores (local paths only, where the rename into videos/ was the only mark of a
+complete video) are still read; new stores are written as version 2."""
 DEPTH_UNIT_M = 1e-4
 """Stored depth is uint16 in tenths of a millimetre: 0.05 mm rounding, 6.5535 m range."""
 
@@ -145,13 +149,21 @@ def write_video(
 
 
 def completed_videos(where: str | os.PathLike | Location) -> set[str]:
-    """Names of the complete video groups of a store (those with their completion mark)."""
+    """Names of the complete video groups of a store (those with their completion mark; in a
+    version 1 store, every group under ``videos/``)."""
+    loc = Location.of(where)
+    root_meta = loc / "zarr.json"
+    version = (
+        json.loads(root_meta.read_text()).get("attributes", {}).get("ppfbench_schema")
+        if root_meta.is_file()
+        else SCHEMA_VERSION
+    )
     out = set()
-    for child in (Location.of(where) / "videos").children():
+    for child in (loc / "videos").children():
         meta = child / "zarr.json"
         if meta.is_file():
             attrs = json.loads(meta.read_text()).get("attributes", {})
-            if attrs.get(VIDEO_COMPLETE):
+            if version == 1 or attrs.get(VIDEO_COMPLETE):
                 out.add(child.name)
     return out
 
@@ -227,7 +239,7 @@ def _validate_video(root: zarr.Group, vid: str) -> None:
         )
     group = root[f"videos/{vid}"]
     attrs = dict(group.attrs)
-    if not attrs.get(VIDEO_COMPLETE):
+    if root.attrs["ppfbench_schema"] >= 2 and not attrs.get(VIDEO_COMPLETE):
         raise StoreError(
             f"video {vid} was not completely written "
             "(run the generate command again to finish the store)"
@@ -285,9 +297,10 @@ def open_store(
         raise StoreError(
             f"{path} is a Zarr store but not a ppfbench store (no ppfbench_schema attribute)"
         )
-    if version != SCHEMA_VERSION:
+    if version not in READABLE_VERSIONS:
+        readable = ", ".join(str(v) for v in READABLE_VERSIONS)
         raise StoreError(
-            f"{path} has schema version {version}; this ppfbench reads version {SCHEMA_VERSION}"
+            f"{path} has schema version {version}; this ppfbench reads versions {readable}"
         )
     for key in ("dataset", "config", "seed", "splits", "videos_planned", "package_version"):
         if key not in attrs:

@@ -154,7 +154,7 @@ def test_validation_names_what_is_wrong(tmp_path, tiny_store):
     with pytest.raises(StoreError, match=f"video {vid} is planned but missing"):
         open_store(copy)
     zarr.open_group(str(copy), mode="r+").attrs["ppfbench_schema"] = 99
-    with pytest.raises(StoreError, match="schema version 99; this ppfbench reads version 1"):
+    with pytest.raises(StoreError, match="schema version 99; this ppfbench reads versions 1, 2"):
         open_store(copy)
     with pytest.raises(StoreError, match="does not exist"):
         open_store(tmp_path / "nothing")
@@ -181,3 +181,18 @@ def test_a_real_partnet_directory_goes_through_the_same_pipeline(tmp_path):
     assert not (tmp_path / "pm.zarr" / "objects").exists()  # real models are read in place
     labels = store.ground_truth(info.video_id)["part_labels"][:]
     assert set(np.unique(labels)) <= {0, 1, 2}
+
+
+def test_a_version_1_store_without_completion_marks_is_still_read(tmp_path):
+    from datasets.store import VIDEO_COMPLETE
+
+    out = tmp_path / "v1.zarr"
+    generate(_small_cfg(), out)
+    root = zarr.open_group(str(out), mode="r+")
+    root.attrs["ppfbench_schema"] = 1
+    for vid in root.attrs["videos_planned"]:
+        del root[f"videos/{vid}"].attrs[VIDEO_COMPLETE]
+    store = open_store(out)
+    assert len(store.videos()) == 2
+    with pytest.raises(GenerationError, match="not a store of this ppfbench"):
+        generate(_small_cfg(), out)  # resuming writes version 2: a v1 store is not resumed
