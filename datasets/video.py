@@ -60,9 +60,23 @@ class VideoJob:
     render_threads: int = 0
 
 
-def video_rng(seed: int, category: str, instance_id: str, video_index: int) -> np.random.Generator:
-    """The generator of one video, seeded by (store seed, category, instance, video)."""
+MAX_ATTEMPTS = 5
+"""Draws of a video's trajectories before a video whose object vanishes in some frame (fully
+occluded by clutter, or every pixel lost to the sensor model) is an error."""
+
+
+class ObjectNotVisible(ValueError):
+    """A drawn video in which the object is not visible in some frame."""
+
+
+def video_rng(
+    seed: int, category: str, instance_id: str, video_index: int, attempt: int = 0
+) -> np.random.Generator:
+    """The generator of one video, seeded by (store seed, category, instance, video) and, from
+    the second attempt on, by the attempt (see :data:`MAX_ATTEMPTS`)."""
     key = [seed, zlib.crc32(category.encode()), zlib.crc32(instance_id.encode()), video_index]
+    if attempt:
+        key.append(attempt)
     return np.random.default_rng(np.random.SeedSequence(key))
 
 
@@ -119,13 +133,34 @@ def _load_object(object_dir: str, category: str) -> tuple[ArticulatedObject, Sap
 def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
-    scene = cfg.scene
     if cfg.urdf is not None:
         obj = load_urdf(job.object_dir, job.category, job.instance_id, None, cfg.merge_joints)
         kin = SapienKinematics(obj)
     else:
         obj, kin = _load_object(job.object_dir, job.category)
-    rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index)
+    for attempt in range(MAX_ATTEMPTS):
+        rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index, attempt)
+        try:
+            attrs, obs, gt = _draw_video(job, cfg, obj, kin, rng)
+            break
+        except ObjectNotVisible as exc:
+            if attempt == MAX_ATTEMPTS - 1:
+                raise RuntimeError(
+                    f"{exc} in each of {MAX_ATTEMPTS} drawn trajectories; the scene "
+                    "configuration hides the object too often"
+                ) from None
+    attrs["attempt"] = attempt
+    write_video(job.store, job.video_id, attrs, obs, gt)
+    return job.video_id
+
+
+def _draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict, dict, dict]:
+    """One drawn video: attributes, observation and ground-truth arrays.
+
+    Raises:
+        ObjectNotVisible: the object has no visible pixel in some frame.
+    """
+    scene = cfg.scene
     T, K, intr = job.n_frames, len(obj.parts), cfg.intrinsics
 
     if scene.motion == "robot":
@@ -191,7 +226,7 @@ def run_video_job(job: VideoJob) -> str:
                 sensed, out.part_id, K, cfg.n_points, intr, rng, scene.crop_margin_px
             )
         except ValueError as exc:
-            raise RuntimeError(f"video {job.video_id} frame {t}: {exc}") from exc
+            raise ObjectNotVisible(f"video {job.video_id} frame {t}: {exc}") from None
         depth[t] = np.round(sensed / DEPTH_UNIT_M).astype(np.uint16)
         part_image[t] = out.part_id
         poses[t] = camera_from_world @ world_from_links[t] @ frames.link_from_part
@@ -231,8 +266,7 @@ def run_video_job(job: VideoJob) -> str:
         "camera_poses": world_from_camera,
         "object_pose": world_from_object,
     }
-    write_video(job.store, job.video_id, attrs, obs, gt)
-    return job.video_id
+    return attrs, obs, gt
 
 
 def _make_renderer(
