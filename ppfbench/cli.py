@@ -383,6 +383,9 @@ def reproduce(
     out: Annotated[
         Path | None, typer.Option(help="Leaderboards (default leaderboards/PROFILE).")
     ] = None,
+    overwrite: Annotated[
+        bool, typer.Option(help="Remake the stores and results instead of resuming them.")
+    ] = False,
     workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
     executor_kind: Annotated[
         str, typer.Option("--executor", help="local (a process pool) or ray.")
@@ -411,6 +414,7 @@ def reproduce(
             workers,
             progress=_progress,
             echo=typer.echo,
+            overwrite=overwrite,
         )
     except (GenerationError, StoreError, EvaluationError, ValueError) as exc:
         fail(str(exc))

@@ -30,6 +30,7 @@ def reproduce(
     workers: int,
     progress: Callable[[str], Callable],
     echo: Callable[[str], None] = print,
+    overwrite: bool = False,
 ) -> None:
     """Run every stage; ``progress(desc)`` returns a wrapper for an iterator of finished jobs."""
     t0 = time.perf_counter()
@@ -45,6 +46,7 @@ def reproduce(
     generate(
         profile_config(profile),
         store,
+        overwrite=overwrite,
         executor=executor,
         progress=progress("generate"),
         render_threads=1 if executor is not None else 0,
@@ -54,6 +56,7 @@ def reproduce(
     evaluate(
         EvalConfig(store=str(store.resolve()), methods=BASELINES),
         results,
+        overwrite=overwrite,
         executor=executor,
         progress=progress("evaluate"),
         workers=workers,
