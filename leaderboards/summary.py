@@ -67,7 +67,8 @@ def summarise(
         for category in categories:
             cat_videos = [v for v, m in video_meta.items() if m["category"] == category]
             n_failed = sum(v in cat_videos for v in failed)
-            parts = video_meta[cat_videos[0]]["parts"]
+            # instances of a category may differ in part count (1-3 drawers): the longest list
+            parts = max((video_meta[v]["parts"] for v in cat_videos), key=len)
             cell = mine[mine["category"] == category] if len(mine) else mine
             per_video = _per_video(cell) if len(cell) else pd.DataFrame()
             lost_any = per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan
