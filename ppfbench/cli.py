@@ -66,24 +66,29 @@ def _progress(desc: str):
     return wrap
 
 
+_Out = Annotated[str, typer.Option(help="The store to write: a path or an fsspec URL.")]
+_Profile = Annotated[str, typer.Option(help="quick or paper.")]
+_Seed = Annotated[int, typer.Option(help="Store seed.")]
+_Workers = Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")]
+_Executor = Annotated[str, typer.Option("--executor", help="local (a process pool) or ray.")]
+_Address = Annotated[
+    str | None, typer.Option(help="An existing Ray cluster (with --executor ray).")
+]
+_Overwrite = Annotated[bool, typer.Option(help="Replace an existing store.")]
+
+
 @generate_app.command("pm-videos")
 def generate_pm_videos(
-    out: Annotated[
-        str, typer.Option(help="The store to write: a path (e.g. pm.zarr) or an fsspec URL.")
-    ],
-    profile: Annotated[str, typer.Option(help="quick or paper.")] = "quick",
-    seed: Annotated[int, typer.Option(help="Store seed.")] = 0,
+    out: _Out,
+    profile: _Profile = "quick",
+    seed: _Seed = 0,
     categories: Annotated[
         str | None, typer.Option(help="Comma-separated categories (default: all five).")
     ] = None,
-    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
-    executor_kind: Annotated[
-        str, typer.Option("--executor", help="local (a process pool) or ray.")
-    ] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
-    ] = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace an existing store.")] = False,
+    workers: _Workers = 2,
+    executor_kind: _Executor = "local",
+    address: _Address = None,
+    overwrite: _Overwrite = False,
     renderer: Annotated[
         str, typer.Option(help="raycast (default) or sapien (needs Vulkan).")
     ] = "raycast",
@@ -150,17 +155,6 @@ def _run_generation(
         f"{out}: {result['written']} videos written, {result['skipped']} already there, "
         f"{result['planned']} planned"
     )
-
-
-_Out = Annotated[str, typer.Option(help="The store to write: a path or an fsspec URL.")]
-_Profile = Annotated[str, typer.Option(help="quick or paper.")]
-_Seed = Annotated[int, typer.Option(help="Store seed.")]
-_Workers = Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")]
-_Executor = Annotated[str, typer.Option("--executor", help="local (a process pool) or ray.")]
-_Address = Annotated[
-    str | None, typer.Option(help="An existing Ray cluster (with --executor ray).")
-]
-_Overwrite = Annotated[bool, typer.Option(help="Replace an existing store.")]
 
 
 @generate_app.command("reart-videos")
@@ -287,13 +281,9 @@ def evaluate(
     out: Annotated[str, typer.Option(help="The results folder (path or URL).")],
     split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
     frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
-    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
-    executor_kind: Annotated[
-        str, typer.Option("--executor", help="local (a process pool) or ray.")
-    ] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
-    ] = None,
+    workers: _Workers = 2,
+    executor_kind: _Executor = "local",
+    address: _Address = None,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing results folder.")] = False,
 ) -> None:
     """Run trackers over every video of a split and score them (docs/RESULTS.md)."""
@@ -386,13 +376,9 @@ def reproduce(
     overwrite: Annotated[
         bool, typer.Option(help="Remake the stores and results instead of resuming them.")
     ] = False,
-    workers: Annotated[int, typer.Option(help="Worker processes (local) or CPUs (local Ray).")] = 2,
-    executor_kind: Annotated[
-        str, typer.Option("--executor", help="local (a process pool) or ray.")
-    ] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="An existing Ray cluster, e.g. auto (with --executor ray).")
-    ] = None,
+    workers: _Workers = 2,
+    executor_kind: _Executor = "local",
+    address: _Address = None,
 ) -> None:
     """The main job: generate, evaluate every method, write the leaderboards and recordings."""
     from datasets.generate import GenerationError
