@@ -19,9 +19,9 @@ from typing import ClassVar, Literal
 import numpy as np
 import open3d as o3d
 
-from baselines.part_assignment import assign_by_boxes, assign_by_models
 from baselines.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
 from baselines.registry import register
+from ppf_tracker.segmentation import assign_by_boxes, assign_by_models
 
 
 @dataclass(frozen=True)

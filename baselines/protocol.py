@@ -91,6 +91,8 @@ class InitInfo:
     """What a tracker gets at ``reset`` (frame 0).
 
     Attributes:
+        dataset: the store's dataset name, e.g. ``"pm_videos"`` (a category name such as
+            ``"drawer"`` exists in several datasets, with different objects).
         category: e.g. ``"laptop"``.
         part_names: K names in table order.
         joints: the kinematic tree (axes perturbed).
@@ -100,6 +102,7 @@ class InitInfo:
         part_extents: (K, 3) float64 metres, **perturbed**.
     """
 
+    dataset: str
     category: str
     part_names: tuple[str, ...]
     joints: tuple[JointInfo, ...]

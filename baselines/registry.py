@@ -39,7 +39,7 @@ def register(name: str) -> Callable:
 
 def _load_builtin() -> None:
     # importing the adapter modules registers them
-    from baselines import icp, static  # noqa: F401
+    from baselines import icp, ppf, static  # noqa: F401
 
 
 def _entry_points() -> dict[str, Callable[[], Tracker]]:

@@ -161,6 +161,7 @@ def run_episode(
     n_parts = len(attrs["parts"])
     tracker.reset(
         InitInfo(
+            dataset=str(store.attrs["dataset"]),
             category=attrs["category"],
             part_names=tuple(attrs["parts"]),
             joints=joints,

@@ -34,7 +34,18 @@ from leaderboards.machine import describe_machine, machine_line
 from metrics.bench import bench_metrics
 from ppfbench.executors import local_executor
 
-TRACKERS = ("static", "icp", "icp/point-to-plane", "icp-oracle-seg")
+TRACKERS = (
+    "static",
+    "icp",
+    "icp/point-to-plane",
+    "icp-oracle-seg",
+    "ppf-tracker",
+    "ppf-tracker/kf-none",
+)
+
+SPEED_TARGETS_MS = {"eyeglasses": 120.0, "drawer": 160.0}
+"""PPF-Tracker's per-frame targets (median); every other PM category: 70 ms (the paper's RTX 4090
+figures, Table 1)."""
 
 
 def _warm(executor) -> None:
@@ -134,6 +145,27 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
     return rows
 
 
+def speed_ratios(rows: list[dict], method: str = "ppf-tracker", base: str = "icp") -> list[dict]:
+    """Per category: ``method``'s median ms per frame, its ratio to ``base`` from the same run,
+    and its target (:data:`SPEED_TARGETS_MS`)."""
+    by_method = {r["method"]: r["categories"] for r in rows}
+    if method not in by_method or base not in by_method:
+        return []
+    out = []
+    for category, t in by_method[method].items():
+        b = by_method[base].get(category)
+        out.append(
+            {
+                "category": category,
+                "median_ms": t["median_ms"],
+                "p95_ms": t["p95_ms"],
+                "ratio_to_icp": round(t["median_ms"] / b["median_ms"], 2) if b else None,
+                "target_ms": SPEED_TARGETS_MS.get(category, 70.0),
+            }
+        )
+    return out
+
+
 def bench_executors(frames: int) -> list[dict]:
     """Generation and evaluation throughput of the local pool (1 and 2 workers) and of a local
     Ray cluster with 2 CPUs, on the same jobs: one test video per PM-Videos category."""
@@ -192,6 +224,14 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
             print(f"  {key:<22} {value['seconds']:7.3f} s  {rate:12,.0f} frame-parts/s")
     print(f"trackers (PM-Videos, 2 test videos per category, {frames} frames, one process each):")
     result["trackers"] = bench_trackers(TRACKERS, frames)
+    result["ppf_tracker_speed"] = speed_ratios(result["trackers"])
+    print("PPF-Tracker against icp (same run), median ms per frame:")
+    for r in result["ppf_tracker_speed"]:
+        verdict = "meets" if r["median_ms"] <= r["target_ms"] else "misses"
+        print(
+            f"  {r['category']:<12} {r['median_ms']:7.1f} ms  = {r['ratio_to_icp']:.1f} x icp  "
+            f"({verdict} the {r['target_ms']:.0f} ms target)"
+        )
     print(f"executors (10 videos of {frames} frames, all five categories; Ray started locally):")
     result["executors"] = bench_executors(frames)
     out.mkdir(parents=True, exist_ok=True)

@@ -66,6 +66,24 @@ def _progress(desc: str):
     return wrap
 
 
+def _train_progress(desc: str):
+    """A tqdm bar for ``progress(step, total, loss)`` callbacks (closed at the last step)."""
+    from tqdm import tqdm
+
+    bar = None
+
+    def update(step: int, total: int, loss: float) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, desc=desc, unit="step", dynamic_ncols=True)
+        bar.update(step - bar.n)
+        bar.set_postfix(loss=f"{loss:.3f}")
+        if step >= total:
+            bar.close()
+
+    return update
+
+
 _Out = Annotated[str, typer.Option(help="The store to write: a path or an fsspec URL.")]
 _Profile = Annotated[str, typer.Option(help="quick or paper.")]
 _Seed = Annotated[int, typer.Option(help="Store seed.")]
@@ -330,6 +348,56 @@ def evaluate(
 
 
 @app.command()
+def train(
+    data: Annotated[str, typer.Option(help="The store whose train split is used.")],
+    category: Annotated[str, typer.Option(help="The category to train, e.g. laptop.")],
+    out: Annotated[
+        Path | None,
+        typer.Option(help="The checkpoint (default ppf_tracker/checkpoints/DATASET/CATEGORY.pt)."),
+    ] = None,
+    minutes: Annotated[float, typer.Option(help="Wall-clock budget, minutes.")] = 10.0,
+    steps: Annotated[int, typer.Option(help="Optimiser steps (at most).")] = 3000,
+    seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
+    threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
+) -> None:
+    """Train PPF-Tracker's network for one category on a store's train split."""
+    from datasets.store import StoreError, open_store
+    from leaderboards.machine import machine_line
+    from leaderboards.provenance import git_revision
+    from ppf_tracker.checkpoint import default_path
+    from ppf_tracker.training import TrainConfig, TrainingError, train_category
+
+    if minutes <= 0 or steps <= 0 or threads <= 0:
+        fail("--minutes, --steps and --threads must be positive")
+    try:
+        store = open_store(data)
+    except StoreError as exc:
+        fail(str(exc))
+    target = out or default_path(str(store.attrs["dataset"]), category)
+    cfg = TrainConfig(steps=steps, max_minutes=minutes, seed=seed, threads=threads)
+    progress = _train_progress(f"train {category}")
+    try:
+        entry = train_category(
+            store,
+            category,
+            target,
+            cfg,
+            progress,
+            {"command": _command_line(), "git_revision": git_revision(), "machine": machine_line()},
+        )
+    except TrainingError as exc:
+        fail(str(exc))
+    v = entry["validation"]
+    typer.echo(
+        f"{target}: {entry['steps']} steps in {entry['train_seconds']:.0f} s, "
+        f"{entry['size_bytes'] / 1e6:.2f} MB; validation ({v['frames']} held-out frames): "
+        f"rotation {v['rotation_error_deg']:.2f} deg, centre {v['centre_error_m'] * 100:.2f} cm "
+        f"from a {v['reference_rotation_deg']:g} deg / {v['reference_translation_m'] * 100:g} cm "
+        f"reference, mask accuracy {v['mask_accuracy']:.2f}"
+    )
+
+
+@app.command()
 def leaderboard(
     results: Annotated[list[str], typer.Argument(help="One or more results folders.")],
     out: Annotated[Path, typer.Option(help="Where the tables and plots go.")],
@@ -376,14 +444,24 @@ def reproduce(
     overwrite: Annotated[
         bool, typer.Option(help="Remake the stores and results instead of resuming them.")
     ] = False,
+    retrain: Annotated[
+        bool, typer.Option(help="Train every PPF-Tracker checkpoint instead of the committed.")
+    ] = False,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
 ) -> None:
-    """The main job: generate, evaluate every method, write the leaderboards and recordings."""
+    """The main job: generate the three datasets, make sure PPF-Tracker has its checkpoints,
+    evaluate every method, write the leaderboards and rerun recordings."""
+    import os
+
+    from baselines.ppf import CHECKPOINTS_ENV
     from datasets.generate import GenerationError
     from datasets.store import StoreError
     from leaderboards.runner import EvaluationError
+    from ppf_tracker.checkpoint import CheckpointError
+    from ppf_tracker.training import TrainingError
+    from ppfbench.reproduce import checkpoint_folder
     from ppfbench.reproduce import reproduce as run_reproduce
 
     executor = None
@@ -391,6 +469,9 @@ def reproduce(
         from datasets.config import profile_config
 
         profile_config(profile)
+        # before any worker starts: the workers read the checkpoint folder from the environment
+        if not os.environ.get(CHECKPOINTS_ENV):
+            os.environ[CHECKPOINTS_ENV] = str(checkpoint_folder(profile, data, retrain))
         executor = _start_executor(executor_kind, workers, address)
         run_reproduce(
             profile,
@@ -401,8 +482,17 @@ def reproduce(
             progress=_progress,
             echo=typer.echo,
             overwrite=overwrite,
+            retrain=retrain,
+            train_progress=_train_progress,
         )
-    except (GenerationError, StoreError, EvaluationError, ValueError) as exc:
+    except (
+        GenerationError,
+        StoreError,
+        EvaluationError,
+        CheckpointError,
+        TrainingError,
+        ValueError,
+    ) as exc:
         fail(str(exc))
     finally:
         if executor is not None:

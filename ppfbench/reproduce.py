@@ -1,16 +1,24 @@
-"""``ppfbench reproduce``: the main job, every stage that exists, resumable stage by stage.
+"""``ppfbench reproduce``: the main job, stage by stage, each resuming what an interrupted run left.
 
-Stages: generate PM-Videos at the profile, evaluate every registered baseline on its test split,
-write the leaderboards, record the worst videos for the rerun viewer. Each stage resumes what an
-interrupted run left (stores and results folders resume by themselves).
+Stages:
+1. generate PM-Videos, ReArt-Videos and RobotArm-Videos at the profile;
+2. PPF-Tracker checkpoints: the committed ones (``ppf_tracker/checkpoints``); a missing one, or
+   every one with ``--retrain``, is trained on the store's train split into
+   ``DATA/PROFILE/checkpoints``;
+3. evaluate every method (:data:`METHODS`) on every test split;
+4. write the leaderboards (Tables 1-4 layouts, the ablation table, plots);
+5. record the 3 worst videos per dataset for the rerun viewer.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
 
+from baselines.ppf import CHECKPOINTS_ENV
 from datasets.config import profile_config
 from datasets.generate import generate
 from datasets.store import open_store
@@ -18,8 +26,37 @@ from datasets.store_info import summarise
 from leaderboards.build import write_leaderboards
 from leaderboards.recordings import inspect
 from leaderboards.runner import EvalConfig, evaluate
+from ppf_tracker.checkpoint import CHECKPOINT_DIR
 
-BASELINES = ("static", "icp", "icp-oracle-seg")
+DATASETS = ("pm_videos", "reart_videos", "robotarm_videos")
+PPF_METHODS = (
+    "ppf-tracker",
+    "ppf-tracker/kf-none",
+    "ppf-tracker/kf-fixed",
+    "ppf-tracker/kf-dynamic",
+    "ppf-tracker/no-kin",
+)
+METHODS = (*PPF_METHODS, "icp", "icp-oracle-seg", "static")
+
+
+def _categories(profile: str, dataset: str) -> tuple[str, ...]:
+    return profile_config(profile, dataset).categories
+
+
+def checkpoint_folder(profile: str, data: Path, retrain: bool) -> Path:
+    """Where the evaluation reads checkpoints: the committed folder when it has every category
+    of the profile and ``retrain`` is off, else ``DATA/PROFILE/checkpoints``.
+
+    Call before any worker process starts: the choice reaches them through the environment.
+    """
+    complete = all(
+        (CHECKPOINT_DIR / ds / f"{c}.pt").is_file()
+        for ds in DATASETS
+        for c in _categories(profile, ds)
+    )
+    return (
+        CHECKPOINT_DIR if complete and not retrain else (data / profile / "checkpoints").resolve()
+    )
 
 
 def reproduce(
@@ -31,41 +68,77 @@ def reproduce(
     progress: Callable[[str], Callable],
     echo: Callable[[str], None] = print,
     overwrite: bool = False,
+    retrain: bool = False,
+    train_progress: Callable[[str], Callable[[int, int, float], None]] | None = None,
 ) -> None:
-    """Run every stage; ``progress(desc)`` returns a wrapper for an iterator of finished jobs."""
+    """Run every stage; ``progress(desc)`` wraps an iterator of finished jobs."""
     t0 = time.perf_counter()
-    store = data / profile / "pm_videos.zarr"
-    results = data / profile / "results" / "pm_videos"
-    stages = 4
+    root = data / profile
+    stores = {ds: root / f"{ds}.zarr" for ds in DATASETS}
+    results = {ds: root / "results" / ds for ds in DATASETS}
+    stages = 5
 
     def stage(i: int, text: str) -> None:
         echo(f"[{i}/{stages}] {text}  (elapsed {time.perf_counter() - t0:.0f} s)")
 
-    results.parent.mkdir(parents=True, exist_ok=True)
-    stage(1, f"generate PM-Videos ({profile}) -> {store}")
-    generate(
-        profile_config(profile),
-        store,
-        overwrite=overwrite,
-        executor=executor,
-        progress=progress("generate"),
-        render_threads=1 if executor is not None else 0,
-    )
-    echo(summarise(open_store(store)))
-    stage(2, f"evaluate {', '.join(BASELINES)} on the test split -> {results}")
-    evaluate(
-        EvalConfig(store=str(store.resolve()), methods=BASELINES),
-        results,
-        overwrite=overwrite,
-        executor=executor,
-        progress=progress("evaluate"),
-        workers=workers,
-    )
-    stage(3, f"leaderboards -> {boards}")
-    for path in write_leaderboards([results], boards):
+    (root / "results").mkdir(parents=True, exist_ok=True)
+    for ds, store in stores.items():
+        stage(1, f"generate {ds} ({profile}) -> {store}")
+        generate(
+            profile_config(profile, ds),
+            store,
+            overwrite=overwrite,
+            executor=executor,
+            progress=progress(f"generate {ds}"),
+            render_threads=1 if executor is not None else 0,
+        )
+        echo(summarise(open_store(store)))
+
+    folder = Path(os.environ.get(CHECKPOINTS_ENV) or checkpoint_folder(profile, data, retrain))
+    stage(2, f"PPF-Tracker checkpoints <- {folder}")
+    _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
+
+    for ds in DATASETS:
+        stage(3, f"evaluate {len(METHODS)} methods on the {ds} test split -> {results[ds]}")
+        evaluate(
+            EvalConfig(store=str(stores[ds].resolve()), methods=METHODS),
+            results[ds],
+            overwrite=overwrite,
+            executor=executor,
+            progress=progress(f"evaluate {ds}"),
+            workers=workers,
+        )
+    stage(4, f"leaderboards -> {boards}")
+    for path in write_leaderboards(list(results.values()), boards):
         echo(f"  {path}")
-    recordings = data / profile / "recordings"
-    stage(4, f"rerun recordings of the 3 worst videos -> {recordings}")
-    for path in inspect(results, recordings, worst=3):
-        echo(f"  {path}")
+    recordings = root / "recordings"
+    stage(5, f"rerun recordings of the 3 worst videos per dataset -> {recordings}")
+    for ds in DATASETS:
+        for path in inspect(results[ds], recordings / ds, worst=3):
+            echo(f"  {path}")
     echo(f"done in {time.perf_counter() - t0:.0f} s")
+
+
+def _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress) -> None:
+    """Fill ``folder`` with a checkpoint per (dataset, category): committed ones are copied,
+    missing ones (all with ``retrain``) are trained on the profile's store."""
+    from ppf_tracker.training import TrainConfig, train_category
+
+    for ds, store_path in stores.items():
+        for category in _categories(profile, ds):
+            target = folder / ds / f"{category}.pt"
+            committed = CHECKPOINT_DIR / ds / f"{category}.pt"
+            if folder == CHECKPOINT_DIR or (target.is_file() and not retrain):
+                echo(f"  {ds}/{category}: {target}")
+                continue
+            if committed.is_file() and not retrain:
+                target.parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(committed, target)
+                echo(f"  {ds}/{category}: copied the committed checkpoint")
+                continue
+            echo(f"  {ds}/{category}: training on {store_path} (train split)")
+            progress = train_progress(f"train {ds}/{category}") if train_progress else None
+            entry = train_category(
+                open_store(store_path), category, target, TrainConfig(), progress
+            )
+            echo(f"  {ds}/{category}: {entry['steps']} steps in {entry['train_seconds']:.0f} s")

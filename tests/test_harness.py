@@ -107,6 +107,7 @@ def test_an_honest_tracker_gets_exactly_the_protocol_fields(tiny_store):
     run_episode(make_tracker("test-spy"), store, vid)
     init, *steps = SEEN["test-spy"]
     assert {f.name for f in dataclasses.fields(init)} == {
+        "dataset",
         "category",
         "part_names",
         "joints",

@@ -1,4 +1,5 @@
-"""Assigning observed points to parts without ground truth (for classical baselines)."""
+"""Assigning observed points to parts without ground truth: by posed boxes, by posed models,
+and (PPF-Tracker) by the mask head combined with a geometric prior."""
 
 from __future__ import annotations
 
@@ -45,3 +46,26 @@ def assign_by_models(points: np.ndarray, models: list[np.ndarray], poses: np.nda
             owner.append(np.full(len(model), k))
     _, nearest = cKDTree(np.concatenate(posed)).query(points)
     return np.concatenate(owner)[nearest]
+
+
+def assign_points(
+    mask_logits: np.ndarray, model_distance: np.ndarray, sigma_m: float, max_distance_m: float
+) -> np.ndarray:
+    """Combine the network's part-membership logits with a geometric prior.
+
+    The score of part k for a point is ``log sigmoid(logit_k) - min(d_k, d_max)^2 / (2 sigma^2)``
+    where ``d_k`` is the point's distance to part k's posed model (or box): the geometry decides
+    where the parts are apart, the mask head decides near the joints, where they touch.
+
+    Args:
+        mask_logits: (N, K) the mask head's logits.
+        model_distance: (N, K) metres.
+        sigma_m: the geometric prior's scale, metres.
+        max_distance_m: distances are clipped here, so a far point is left to the mask head.
+
+    Returns:
+        (N,) int64 part index per point.
+    """
+    log_p = -np.logaddexp(0.0, -mask_logits)
+    d = np.minimum(model_distance, max_distance_m)
+    return np.argmax(log_p - d**2 / (2 * sigma_m**2), axis=1)

@@ -1,0 +1,83 @@
+"""Per-point normals, point-pair features (PPF), the paper's pair weights and pair sampling.
+
+Pure functions. Normals are numpy (open3d); the PPF and the weights are torch, because the
+network consumes them and a test checks them on numpy data converted once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+import torch
+
+
+def estimate_normals(
+    points: np.ndarray, camera: np.ndarray | None = None, knn: int = 16
+) -> np.ndarray:
+    """Unit normals of a point cloud, oriented towards the camera.
+
+    Args:
+        points: (N, 3) metres, any frame.
+        camera: (3,) the camera centre in the same frame (default: the origin, i.e. the
+            points are in the camera frame).
+        knn: neighbours of the local plane fit (open3d).
+
+    Returns:
+        (N, 3) float32 unit normals with ``n . (camera - p) >= 0``.
+    """
+    camera = np.zeros(3) if camera is None else np.asarray(camera, dtype=np.float64)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    pc.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn))
+    normals = np.asarray(pc.normals)
+    flip = np.einsum("ij,ij->i", normals, camera - np.asarray(points, np.float64)) < 0
+    normals[flip] *= -1
+    return normals.astype(np.float32)
+
+
+def point_pair_features(
+    p_i: torch.Tensor, n_i: torch.Tensor, p_j: torch.Tensor, n_j: torch.Tensor
+) -> torch.Tensor:
+    """The four-dimensional PPF of point pairs, invariant under rigid motions.
+
+    ``F = (||d||, angle(n_i, d), angle(n_j, d), angle(n_i, n_j))`` with ``d = p_j - p_i``.
+
+    Args:
+        p_i, n_i, p_j, n_j: (..., 3) float32 tensors, positions (metres) and unit normals.
+
+    Returns:
+        (..., 4): the distance in metres, then three angles in radians, in [0, pi].
+    """
+    d = p_j - p_i
+    dist = torch.linalg.norm(d, dim=-1)
+    unit = d / dist.clamp_min(1e-9)[..., None]
+
+    def angle(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        return torch.arccos(torch.clamp((a * b).sum(-1), -1.0, 1.0))
+
+    return torch.stack([dist, angle(n_i, unit), angle(n_j, unit), angle(n_i, n_j)], -1)
+
+
+def pair_weights(n_i: torch.Tensor, n_j: torch.Tensor, lam: float = 0.5) -> torch.Tensor:
+    """The paper's pair weight ``v = 1 - lam |cos(angle(n_i, n_j))|`` (its Eq. 5), shape (...,).
+
+    Pairs with near-parallel normals (little shape information) weigh ``1 - lam``, pairs with
+    perpendicular normals weigh 1.
+    """
+    return 1.0 - lam * (n_i * n_j).sum(-1).abs()
+
+
+def sample_pairs(members: np.ndarray, n_pairs: int, rng: np.random.Generator) -> np.ndarray:
+    """Uniformly sample ``n_pairs`` ordered pairs of distinct indices from ``members``.
+
+    Args:
+        members: (M,) int indices of the points of one part, M >= 2.
+        n_pairs: pairs to draw.
+        rng: the generator (seeded by the caller: results are deterministic).
+
+    Returns:
+        (n_pairs, 2) int64 indices into the original cloud.
+    """
+    m = len(members)
+    a = rng.integers(0, m, n_pairs)
+    b = (a + rng.integers(1, m, n_pairs)) % m  # never equal to a
+    return np.stack([members[a], members[b]], -1).astype(np.int64)

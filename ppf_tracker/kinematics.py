@@ -1,0 +1,88 @@
+"""Joint constraints between part poses, built from the tracker's initial state.
+
+A tracker knows each joint's axis in the parent part's frame (perturbed, from ``InitInfo``) and
+the initial part poses (perturbed). From them each constraint fixes points that must map to the
+same camera-frame point under the parent's and the child's poses:
+
+- revolute: two points on the axis (the child may only turn about it);
+- prismatic: the child's origin and three axis tips, compared after projecting out the sliding
+  direction (the child may only slide along it, without turning).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ppf_tracker.lie import inverse, transform
+
+AXIS_SPAN_M = 0.1
+"""Distance between the two axis points of a revolute constraint, and the arm of the prismatic
+constraint's tip points, metres."""
+
+
+@dataclass(frozen=True, eq=False)
+class Joint:
+    """A joint as the tracker knows it.
+
+    Attributes:
+        type: ``"revolute"`` or ``"prismatic"``.
+        parent, child: part indices.
+        axis_direction: (3,) unit vector, parent frame.
+        axis_point: (3,) metres, parent frame.
+    """
+
+    type: Literal["revolute", "prismatic"]
+    parent: int
+    child: int
+    axis_direction: np.ndarray
+    axis_point: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class JointConstraint:
+    """Matched points of one joint.
+
+    Attributes:
+        joint: the joint.
+        parent_points: (M, 3) metres, parent frame.
+        child_points: (M, 3) metres, child frame; the same physical points.
+        slide_direction: (3,) parent frame for a prismatic joint (projected out), else None.
+    """
+
+    joint: Joint
+    parent_points: np.ndarray
+    child_points: np.ndarray
+    slide_direction: np.ndarray | None
+
+
+def joint_constraints(joints: list[Joint], poses: np.ndarray) -> list[JointConstraint]:
+    """Constraints from the joints and the (K, 4, 4) initial camera_from_part poses."""
+    out = []
+    for j in joints:
+        d = np.asarray(j.axis_direction, np.float64)
+        d = d / np.linalg.norm(d)
+        child_from_parent = inverse(poses[j.child]) @ poses[j.parent]
+        if j.type == "revolute":
+            parent_pts = np.stack([j.axis_point, j.axis_point + AXIS_SPAN_M * d]).astype(float)
+            out.append(
+                JointConstraint(j, parent_pts, transform(child_from_parent, parent_pts), None)
+            )
+        else:
+            child_pts = np.vstack([np.zeros(3), AXIS_SPAN_M * np.eye(3)])
+            parent_pts = transform(inverse(child_from_parent), child_pts)
+            out.append(JointConstraint(j, parent_pts, child_pts, d))
+    return out
+
+
+def constraint_residuals(c: JointConstraint, poses: np.ndarray) -> np.ndarray:
+    """(M, 3) metres: child-mapped minus parent-mapped points (slide direction removed)."""
+    a = transform(poses[c.joint.parent], c.parent_points)
+    b = transform(poses[c.joint.child], c.child_points)
+    r = b - a
+    if c.slide_direction is not None:
+        s = poses[c.joint.parent, :3, :3] @ c.slide_direction
+        r = r - np.outer(r @ s, s)
+    return r

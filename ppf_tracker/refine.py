@@ -1,0 +1,188 @@
+"""Kinematic-constrained refinement of all part poses together (Gauss-Newton, analytic Jacobians).
+
+Minimises over the K part poses, starting from the voted poses ``V_k``:
+
+    E = sum_k (1 / n_k) sum_p rho(||T_k m_p - p||) / sigma_geo^2       geometric term
+      + sum_k ||W log(T_k V_k^-1)||^2                                   stay near the vote
+      + sum_joints sum_q ||T_child q_c - T_parent q_p||^2 / sigma_kin^2  kinematic term
+
+The geometric term matches each observed point ``p`` assigned to part k with its nearest point
+``m_p`` of the part's model (its keyframe observation, in the part frame; no ground-truth shape),
+with a Huber weight ``rho``. The vote term keeps the category-level information of the vote (the
+keyframe model alone would carry the keyframe's error forward, as ICP does). The kinematic term
+is ``kinematics.py``'s. Poses are updated on the left, ``T_k <- exp(delta_k) T_k``, with se(3)
+increments ``delta = (omega, v)``; a point ``y = T m`` moves by ``omega x y + v``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ppf_tracker.kinematics import JointConstraint, constraint_residuals
+from ppf_tracker.lie import inverse, se3_exp, se3_log, skew, transform
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    """Refinement weights.
+
+    Attributes:
+        iterations: Gauss-Newton iterations.
+        geo_sigma_m: scale of the geometric term's mean residual, metres.
+        huber_m: Huber threshold of a point residual, metres.
+        max_correspondence_m: model matches farther than this are dropped, metres.
+        vote_sigma_deg, vote_sigma_m: how far the refinement may move from the vote.
+        kin_sigma_m: scale of a joint point's disagreement, metres.
+        use_kinematics: False drops the kinematic term (the ``no-kin`` ablation).
+        vote_cauchy: scale of the vote term's Cauchy weight, in units of the vote sigmas (the
+            weight halves at this distance; a huge value keeps the plain quadratic).
+        start_from_previous: start the iterations at the previous frame's estimate (whose
+            model correspondences are nearer at small inter-frame motion) instead of the vote.
+        damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
+    """
+
+    iterations: int = 6
+    geo_sigma_m: float = 0.004
+    huber_m: float = 0.01
+    max_correspondence_m: float = 0.03
+    vote_sigma_deg: float = 3.0
+    vote_sigma_m: float = 0.05
+    kin_sigma_m: float = 0.004
+    use_kinematics: bool = True
+    start_from_previous: bool = True
+    vote_cauchy: float = 1.0
+    damping: float = 1e-6
+
+
+@dataclass(frozen=True, eq=False)
+class PartModel:
+    """A part's model: (M, 3) points in the part frame, and their k-d tree."""
+
+    points: np.ndarray
+    tree: cKDTree
+
+    @staticmethod
+    def from_points(points: np.ndarray) -> PartModel:
+        """Build from (M, 3) part-frame points (M may be 0)."""
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        return PartModel(points, cKDTree(points) if len(points) else None)
+
+
+def _point_jacobian(y: np.ndarray) -> np.ndarray:
+    """(N, 3) posed points -> (N, 3, 6) Jacobian of ``exp(delta) y`` at delta = 0."""
+    jac = np.zeros((len(y), 3, 6))
+    jac[:, :, :3] = -skew(y)
+    jac[:, :, 3:] = np.eye(3)
+    return jac
+
+
+def geometric_residuals(
+    pose: np.ndarray, model: PartModel, observed: np.ndarray, max_corr: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Posed model matches minus observed points (n, 3) and the matched posed model points."""
+    if model.tree is None or len(observed) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    dist, idx = model.tree.query(transform(inverse(pose), observed))
+    keep = dist < max_corr
+    matched = transform(pose, model.points[idx[keep]])
+    return matched - observed[keep], matched
+
+
+def refinement_energy(
+    poses: np.ndarray,
+    votes: np.ndarray,
+    models: list[PartModel],
+    observed: list[np.ndarray],
+    constraints: list[JointConstraint],
+    cfg: RefineConfig,
+) -> float:
+    """The objective E above at the given (K, 4, 4) poses (for tests and diagnostics)."""
+    total = 0.0
+    for k in range(len(poses)):
+        r, _ = geometric_residuals(poses[k], models[k], observed[k], cfg.max_correspondence_m)
+        if len(r):
+            n = np.linalg.norm(r, axis=1)
+            rho = np.where(n < cfg.huber_m, n**2, 2 * cfg.huber_m * n - cfg.huber_m**2)
+            total += rho.mean() / cfg.geo_sigma_m**2
+        total += float(np.sum((_vote_weights(cfg) * se3_log(poses[k] @ inverse(votes[k]))) ** 2))
+    if cfg.use_kinematics:
+        for c in constraints:
+            total += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2
+    return total
+
+
+def _vote_weights(cfg: RefineConfig) -> np.ndarray:
+    return np.array([1 / np.deg2rad(cfg.vote_sigma_deg)] * 3 + [1 / cfg.vote_sigma_m] * 3)
+
+
+def refine_poses(
+    votes: np.ndarray,
+    models: list[PartModel],
+    observed: list[np.ndarray],
+    constraints: list[JointConstraint],
+    cfg: RefineConfig,
+    start: np.ndarray | None = None,
+) -> np.ndarray:
+    """Refined (K, 4, 4) poses from the voted (K, 4, 4) ones.
+
+    Args:
+        votes: voted camera_from_part poses.
+        models: per part, its model in the part frame.
+        observed: per part, (n_k, 3) observed points assigned to it, camera frame, metres.
+        constraints: joint constraints (ignored when ``cfg.use_kinematics`` is False).
+        start: (K, 4, 4) where the iterations start (default: the votes).
+    """
+    n_parts = len(votes)
+    poses = (votes if start is None else start).copy()
+    w_vote = _vote_weights(cfg) ** 2
+    for _ in range(cfg.iterations):
+        h = np.zeros((6 * n_parts, 6 * n_parts))
+        g = np.zeros(6 * n_parts)
+        for k in range(n_parts):
+            s = slice(6 * k, 6 * k + 6)
+            r, y = geometric_residuals(poses[k], models[k], observed[k], cfg.max_correspondence_m)
+            if len(r):
+                n = np.linalg.norm(r, axis=1)
+                w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
+                w = w / (len(r) * cfg.geo_sigma_m**2)
+                jac = _point_jacobian(y)
+                h[s, s] += np.einsum("n,nij,nik->jk", w, jac, jac)
+                g[s] += np.einsum("n,nij,ni->j", w, jac, r)
+            off = se3_log(poses[k] @ inverse(votes[k]))
+            # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
+            # (rotation and translation separately: one can be an outlier when the other is not)
+            z = w_vote * off**2
+            robust = 1.0 / (1.0 + np.repeat([z[:3].sum(), z[3:].sum()], 3) / cfg.vote_cauchy**2)
+            h[s, s] += np.diag(robust * w_vote)
+            g[s] += robust * w_vote * off
+        if cfg.use_kinematics:
+            for c in constraints:
+                _add_constraint(h, g, c, poses, 1 / cfg.kin_sigma_m**2)
+        h[np.diag_indices_from(h)] += cfg.damping
+        delta = np.linalg.solve(h, -g)
+        poses = np.stack([se3_exp(delta[6 * k : 6 * k + 6]) @ poses[k] for k in range(n_parts)])
+    return poses
+
+
+def _add_constraint(
+    h: np.ndarray, g: np.ndarray, c: JointConstraint, poses: np.ndarray, weight: float
+) -> None:
+    """Accumulate one joint's Gauss-Newton terms (the slide projection is held fixed)."""
+    a, b = c.joint.parent, c.joint.child
+    r = constraint_residuals(c, poses)
+    ja = -_point_jacobian(transform(poses[a], c.parent_points))
+    jb = _point_jacobian(transform(poses[b], c.child_points))
+    if c.slide_direction is not None:
+        s = poses[a, :3, :3] @ c.slide_direction
+        proj = np.eye(3) - np.outer(s, s)
+        ja, jb = proj @ ja, proj @ jb
+    blocks = {a: ja, b: jb}
+    for i, ji in blocks.items():
+        si = slice(6 * i, 6 * i + 6)
+        g[si] += weight * np.einsum("nij,ni->j", ji, r)
+        for k, jk in blocks.items():
+            sk = slice(6 * k, 6 * k + 6)
+            h[si, sk] += weight * np.einsum("nij,nik->jk", ji, jk)

@@ -1,0 +1,253 @@
+"""PPF-Tracker: per-frame weighted pair voting in keyframe windows, kinematic refinement and
+keyframe policies (the paper's Algorithm 1). Numpy in, poses out; no harness types.
+
+Per frame:
+1. The cloud is subsampled; normals (towards the camera) and neighbourhoods are built, and the
+   SE(3)-invariant encoder runs once for all parts (features and mask logits).
+2. Points are assigned to parts: the mask head's logits plus a geometric prior (distance to each
+   part's model posed by the previous estimate).
+3. Per part, pairs of its points are weighted (``v = 1 - 0.5 |cos|``) and the pair head predicts
+   their voting distributions.
+4. Quasi-canonicalisation: the pair points are moved by the inverse of the part's keyframe pose
+   ``K``; the centre and the orientation are voted in windows around the previous estimate's
+   increment ``K^-1 T_{t-1}``; the voted increment ``dT`` gives ``T = K dT`` (composed in the
+   group, see ``lie.py``).
+5. All parts are refined together (``refine.py``): keyframe models, the votes, the joints.
+6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
+   keyframe; a new keyframe's observation, moved into the part frame, is the part's new model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from scipy.spatial import cKDTree
+
+from ppf_tracker.checkpoint import Checkpoint
+from ppf_tracker.inputs import cloud_inputs, pair_inputs
+from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
+from ppf_tracker.kinematics import Joint, joint_constraints
+from ppf_tracker.lie import inverse, transform
+from ppf_tracker.refine import PartModel, RefineConfig, refine_poses
+from ppf_tracker.segmentation import assign_points, box_distance
+from ppf_tracker.targets import split_outputs
+from ppf_tracker.voting import VoteConfig, vote_centre, vote_orientation
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Everything PPF-Tracker does per frame that is not learned.
+
+    Attributes:
+        points: points kept per frame for the encoder.
+        refine_points: points of the full cloud used by the refinement and the part models.
+        pairs_per_part: point pairs voted per part and frame.
+        min_part_points: a part with fewer assigned points keeps its previous pose.
+        model_points: at most this many points in a part model.
+        segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
+        extent_momentum: weight of the previous extents in their running average.
+        vote, refine, keyframes: the sub-configurations.
+        threads: torch threads (1: the harness runs one tracker per worker process).
+        seed: seeds the point and pair sampling (re-seeded at every reset).
+    """
+
+    points: int = 512
+    refine_points: int = 512
+    pairs_per_part: int = 256
+    min_part_points: int = 12
+    model_points: int = 500
+    segment_sigma_m: float = 0.01
+    segment_max_m: float = 0.05
+    extent_momentum: float = 0.9
+    vote: VoteConfig = field(default_factory=VoteConfig)
+    refine: RefineConfig = field(default_factory=RefineConfig)
+    keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
+    threads: int = 1
+    seed: int = 0
+
+    def with_keyframes(self, **changes) -> TrackerConfig:
+        """A copy with keyframe settings changed (for the ablations)."""
+        return dataclasses.replace(self, keyframes=dataclasses.replace(self.keyframes, **changes))
+
+
+class PPFTracker:
+    """Tracks every part of one articulated object (see the module docstring)."""
+
+    def __init__(self, checkpoint: Checkpoint, config: TrackerConfig | None = None) -> None:
+        self.ckpt = checkpoint
+        self.cfg = config or TrackerConfig()
+
+    # -- network ---------------------------------------------------------------------------
+    def _encode(self, points: np.ndarray):
+        cloud = cloud_inputs(points, self.cfg.points, self._rng, self.ckpt.net_config)
+        with torch.no_grad():
+            feat, mask = self.ckpt.net.encode(
+                torch.from_numpy(cloud.points)[None],
+                torch.from_numpy(cloud.normals)[None],
+                torch.from_numpy(cloud.neighbours)[None],
+            )
+        return cloud, feat[0], mask[0].numpy()[:, self._net_parts]
+
+    def _segment(self, cloud, mask: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        return assign_points(mask, distance, self.cfg.segment_sigma_m, self.cfg.segment_max_m)
+
+    def _model_distance(self, points: np.ndarray) -> np.ndarray:
+        out = np.full((len(points), self._n_parts), np.inf)
+        for k, model in enumerate(self._models):
+            if model.tree is not None:
+                out[:, k], _ = model.tree.query(transform(inverse(self._poses[k]), points))
+        return out
+
+    # -- Tracker API -----------------------------------------------------------------------
+    def reset(
+        self,
+        points: np.ndarray,
+        part_names: tuple[str, ...],
+        poses: np.ndarray,
+        extents: np.ndarray,
+        joints: list[Joint],
+    ) -> None:
+        """Start a video.
+
+        Args:
+            points: (N, 3) frame-0 cloud, camera frame, metres.
+            part_names: K names; each must be one the checkpoint was trained on.
+            poses: (K, 4, 4) initial camera_from_part poses.
+            extents: (K, 3) initial extents, metres.
+            joints: the kinematic tree, axes in the parent frames.
+        """
+        unknown = [n for n in part_names if n not in self.ckpt.part_names]
+        if unknown:
+            raise ValueError(
+                f"the {self.ckpt.category} checkpoint has no part named {', '.join(unknown)}"
+            )
+        torch.set_num_threads(self.cfg.threads)
+        self._rng = np.random.default_rng(self.cfg.seed)
+        self._net_parts = np.array([self.ckpt.part_names.index(n) for n in part_names])
+        self._n_parts = len(part_names)
+        self._poses = np.asarray(poses, np.float64).copy()
+        self._extents = np.asarray(extents, np.float64).copy()
+        self._keyframes = self._poses.copy()
+        self._since = np.zeros(self._n_parts, np.int64)
+        self._constraints = joint_constraints(list(joints), self._poses)
+        cloud, _, mask = self._encode(points)
+        labels = self._segment(cloud, mask, box_distance(cloud.points, self._poses, self._extents))
+        self._models = [self._model(cloud.points[labels == k], k) for k in range(self._n_parts)]
+        self.keyframe_log: list[list[int]] = [[0] for _ in range(self._n_parts)]
+        self._frame = 0
+
+    def _model(self, observed: np.ndarray, k: int) -> PartModel:
+        if len(observed) > self.cfg.model_points:
+            observed = observed[self._rng.choice(len(observed), self.cfg.model_points, False)]
+        return PartModel.from_points(transform(inverse(self._poses[k]), observed))
+
+    def step(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Track one frame: (N, 3) camera-frame points -> (K, 4, 4) poses, (K, 3) extents."""
+        self._frame += 1
+        cloud, feat, mask = self._encode(points)
+        labels = self._segment(cloud, mask, self._model_distance(cloud.points))
+        pairs = pair_inputs(
+            cloud,
+            labels,
+            self._n_parts,
+            self.cfg.pairs_per_part,
+            self.cfg.min_part_points,
+            self._rng,
+        )
+        votes = self._poses.copy()
+        if len(pairs.part):
+            with torch.no_grad():
+                i, j = torch.from_numpy(pairs.index[:, 0]), torch.from_numpy(pairs.index[:, 1])
+                logits = self.ckpt.net.pairs(
+                    feat[i], feat[j], pairs.ppf, torch.from_numpy(self._net_parts[pairs.part])
+                )
+            out = split_outputs(logits, self.ckpt.bins)
+            probs = {
+                k: torch.softmax(out[k], -1).numpy().astype(np.float64)
+                for k in ("mu", "nu", "alpha", "beta")
+            }
+            sign = torch.sigmoid(out["sign"]).numpy().astype(np.float64)
+            gamma = out["gamma"].numpy()
+            weights = pairs.weights.numpy().astype(np.float64)
+            for k in np.unique(pairs.part):
+                sel = pairs.part == k
+                votes[k] = self._vote(
+                    k, cloud.points, pairs.index[sel], probs, sel, sign[sel], weights[sel]
+                )
+                predicted = self.ckpt.mean_extents[self._net_parts[k]] * np.exp(
+                    np.average(gamma[sel], axis=0, weights=weights[sel])
+                )
+                m = self.cfg.extent_momentum
+                self._extents[k] = m * self._extents[k] + (1 - m) * predicted
+        observed = self._observed_parts(points, cloud, labels)
+        start = self._poses if self.cfg.refine.start_from_previous else None
+        self._poses = refine_poses(
+            votes, self._models, observed, self._constraints, self.cfg.refine, start
+        )
+        self._update_keyframes(observed)
+        return self._poses.copy(), self._extents.copy()
+
+    def _observed_parts(self, points: np.ndarray, cloud, labels: np.ndarray) -> list[np.ndarray]:
+        """Per part, up to ``refine_points`` points of the full cloud, each labelled like its
+        nearest subsampled point (the refinement and the models use more points than the
+        network needs)."""
+        points = np.asarray(points, np.float64)
+        if self.cfg.refine_points <= self.cfg.points:
+            full, full_labels = cloud.points.astype(np.float64), labels
+        else:
+            keep = self._rng.choice(len(points), min(self.cfg.refine_points, len(points)), False)
+            full = points[np.sort(keep)]
+            _, nearest = cKDTree(cloud.points).query(full)
+            full_labels = labels[nearest]
+        return [full[full_labels == k] for k in range(self._n_parts)]
+
+    def _vote(self, k, points, index, probs, sel, sign, weights) -> np.ndarray:
+        """Vote part k's pose in its keyframe's quasi-canonical frame; returns camera_from_part."""
+        key = self._keyframes[k]
+        to_canonical = inverse(key)
+        p_i = transform(to_canonical, points[index[:, 0]])
+        p_j = transform(to_canonical, points[index[:, 1]])
+        reference = to_canonical @ self._poses[k]
+        centre = vote_centre(
+            p_i,
+            p_j,
+            probs["mu"][sel],
+            probs["nu"][sel],
+            weights,
+            self.ckpt.bins,
+            reference[:3, 3],
+            self.cfg.vote,
+        )
+        d = p_j - p_i
+        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+        rotation = vote_orientation(
+            d,
+            probs["alpha"][sel],
+            probs["beta"][sel],
+            sign,
+            weights,
+            reference[:3, :3],
+            self.cfg.vote,
+        )
+        increment = np.eye(4)
+        increment[:3, :3], increment[:3, 3] = rotation, centre
+        return key @ increment
+
+    def _update_keyframes(self, observed: list[np.ndarray]) -> None:
+        self._since += 1
+        for k in range(self._n_parts):
+            if len(observed[k]) < self.cfg.min_part_points:
+                continue
+            energy = (
+                keyframe_energy(transform(self._poses[k], self._models[k].points), observed[k])
+                if self.cfg.keyframes.mode == "dynamic"
+                else 0.0
+            )
+            if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
+                self._keyframes[k] = self._poses[k]
+                self._models[k] = self._model(observed[k], k)
+                self._since[k] = 0
+                self.keyframe_log[k].append(self._frame)

@@ -1,0 +1,212 @@
+"""Voting a part's pose from its pairs' predicted distributions, in small windows.
+
+Centre: every pair's centre lies on a circle around its line (``mu``, ``nu``); the circles are
+sampled and accumulated in a voxel grid of a small window around a reference centre (the
+previous estimate in the keyframe's quasi-canonical frame), then the peak is refined by
+Gauss-Newton on the circles' distances to it.
+
+Orientation: the up axis ``e1`` is voted on a Fibonacci spherical cap around the reference up
+axis (each candidate scores ``sum_p w_p P_p(alpha = d_p . e1)``), coarse to fine; then the
+right axis ``e2`` on the circle perpendicular to ``e1``, with the ``beta`` distribution and the
+sign bit. Keeping the vote inside the window also resolves the symmetries of box-like parts
+(METHOD-NOTES.md).
+
+All inputs are numpy: pair points ``(P, 3)`` metres, distributions ``(P, bins)`` summing to 1,
+pair weights ``(P,)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ppf_tracker.targets import BinSpec, bin_position
+
+
+@dataclass(frozen=True)
+class VoteConfig:
+    """Voting windows and resolutions.
+
+    Attributes:
+        centre_window_m: half-width of the cubic centre window, metres.
+        voxel_m: centre grid cell, metres.
+        circle_samples: points per pair circle.
+        refine_tolerance_m: circles farther than this from the peak are ignored in refinement.
+        rotation_window_deg: half-angle of the orientation window around the reference axes.
+        up_candidates: Fibonacci cap points of the first, coarse up-axis vote.
+    """
+
+    centre_window_m: float = 0.06
+    voxel_m: float = 0.004
+    circle_samples: int = 36
+    refine_tolerance_m: float = 0.015
+    rotation_window_deg: float = 25.0
+    up_candidates: int = 300
+
+
+def fibonacci_cap(n: int, half_angle: float, axis: np.ndarray) -> np.ndarray:
+    """(n, 3) nearly uniform unit vectors within ``half_angle`` (radians) of the unit ``axis``."""
+    i = np.arange(n) + 0.5
+    z = 1 - i / n * (1 - np.cos(half_angle))
+    phi = i * np.pi * (3 - np.sqrt(5))
+    r = np.sqrt(np.maximum(0, 1 - z**2))
+    cap = np.stack([r * np.cos(phi), r * np.sin(phi), z], -1)
+    return cap @ _frame_with_z(axis).T
+
+
+def _frame_with_z(axis: np.ndarray) -> np.ndarray:
+    """A rotation whose third column is the unit ``axis``."""
+    z = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z], 1)
+
+
+def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tuple:
+    """Per row: the mode refined by a parabola through the log-probabilities of its
+    neighbours (exact for a Gaussian), and the probability mass within ``half`` bins of it."""
+    n = prob.shape[1]
+    mode = prob.argmax(1)
+    rows = np.arange(len(prob))
+    logp = np.log(np.maximum(prob, 1e-12))
+    left = logp[rows, np.maximum(mode - 1, 0)]
+    right = logp[rows, np.minimum(mode + 1, n - 1)]
+    centre = logp[rows, mode]
+    curvature = left - 2 * centre + right
+    shift = np.where(
+        curvature < -1e-9, 0.5 * (left - right) / np.where(curvature < -1e-9, curvature, -1.0), 0.0
+    )
+    pos = mode + 0.5 + np.clip(shift, -0.5, 0.5)
+    offs = np.clip(mode[:, None] + np.arange(-half, half + 1)[None], 0, n - 1)
+    mass = np.take_along_axis(prob, offs, 1).sum(1)
+    return low + pos * (high - low) / n, mass
+
+
+def _interp(prob: np.ndarray, values: np.ndarray, low: float, high: float) -> np.ndarray:
+    """Linear interpolation of each row's distribution at (P, M) values -> (P, M)."""
+    n = prob.shape[1]
+    pos = np.clip(bin_position(values, low, high, n) - 0.5, 0, n - 1 - 1e-9)
+    lo = pos.astype(np.int64)
+    frac = pos - lo
+    a = np.take_along_axis(prob, lo, 1)
+    b = np.take_along_axis(prob, np.minimum(lo + 1, n - 1), 1)
+    return a * (1 - frac) + b * frac
+
+
+def vote_centre(
+    p_i: np.ndarray,
+    p_j: np.ndarray,
+    mu_prob: np.ndarray,
+    nu_prob: np.ndarray,
+    weights: np.ndarray,
+    spec: BinSpec,
+    reference: np.ndarray,
+    cfg: VoteConfig,
+) -> np.ndarray:
+    """The part centre (3,) metres, voted within ``cfg.centre_window_m`` of ``reference``."""
+    rng = spec.ranges()
+    mu, mu_mass = _mode_subbin(mu_prob, *rng["mu"][:2])
+    nu, nu_mass = _mode_subbin(nu_prob, *rng["nu"][:2])
+    w = weights * mu_mass * nu_mass
+    d = p_j - p_i
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    helper = np.where(np.abs(d[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
+    a = np.cross(d, helper)
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = np.cross(d, a)
+    theta = np.linspace(0, 2 * np.pi, cfg.circle_samples, endpoint=False)
+    foot = p_i + mu[:, None] * d
+    votes = (
+        foot[:, None]
+        + nu[:, None, None]
+        * (np.cos(theta)[None, :, None] * a[:, None] + np.sin(theta)[None, :, None] * b[:, None])
+    ).reshape(-1, 3)
+    vw = np.repeat(w, cfg.circle_samples)
+    n_cells = int(np.ceil(2 * cfg.centre_window_m / cfg.voxel_m))
+    cell = np.floor((votes - reference + cfg.centre_window_m) / cfg.voxel_m).astype(np.int64)
+    inside = np.all((cell >= 0) & (cell < n_cells), axis=1)
+    if not inside.any() or vw[inside].sum() <= 0:
+        return np.asarray(reference, dtype=np.float64).copy()
+    flat = (cell[inside, 0] * n_cells + cell[inside, 1]) * n_cells + cell[inside, 2]
+    acc = np.bincount(flat, weights=vw[inside], minlength=n_cells**3)
+    peak = np.array(np.unravel_index(int(acc.argmax()), (n_cells,) * 3))
+    centre = reference - cfg.centre_window_m + (peak + 0.5) * cfg.voxel_m
+    # Refine by Gauss-Newton on each circle's distance to the centre: an axial residual (along
+    # the pair's line) and a radial one (distance from the line minus nu). Circles farther than
+    # the tolerance are ignored; the tolerance shrinks as the estimate settles.
+    tol_m = cfg.refine_tolerance_m
+    for tol in (2 * tol_m, tol_m, tol_m, tol_m / 2, tol_m / 2, tol_m / 2):
+        rel = centre - foot
+        axial = np.sum(rel * d, 1)
+        perp = rel - axial[:, None] * d
+        dist = np.linalg.norm(perp, axis=1)
+        radial_dir = perp / np.maximum(dist, 1e-12)[:, None]
+        radial = dist - nu
+        near = np.hypot(axial, radial) < tol
+        if w[near].sum() <= 0:
+            break
+        wn = w[near]
+        jac = np.stack([d[near], radial_dir[near]], 1)  # (n, 2, 3)
+        res = np.stack([axial[near], radial[near]], 1)  # (n, 2)
+        h = np.einsum("n,nri,nrj->ij", wn, jac, jac) + 1e-6 * wn.sum() * np.eye(3)
+        g = np.einsum("n,nri,nr->i", wn, jac, res)
+        centre = centre - np.linalg.solve(h, g)
+    return np.clip(centre, reference - cfg.centre_window_m, reference + cfg.centre_window_m)
+
+
+def vote_orientation(
+    d: np.ndarray,
+    alpha_prob: np.ndarray,
+    beta_prob: np.ndarray,
+    sign_prob: np.ndarray,
+    weights: np.ndarray,
+    reference: np.ndarray,
+    cfg: VoteConfig,
+) -> np.ndarray:
+    """The part rotation (3, 3), voted within ``cfg.rotation_window_deg`` of ``reference``.
+
+    Args:
+        d: (P, 3) unit pair directions.
+        alpha_prob, beta_prob: (P, bins) distributions of ``e1 . d`` and ``e2 . d``.
+        sign_prob: (P,) probability that ``(e1 x d) . e2 > 0``.
+        weights: (P,) pair weights.
+        reference: (3, 3) the reference rotation (columns: x = right, y, z = up).
+    """
+    window = np.deg2rad(cfg.rotation_window_deg)
+
+    def up_score(cands: np.ndarray) -> np.ndarray:
+        return weights @ _interp(alpha_prob, d @ cands.T, -1.0, 1.0)
+
+    cands = fibonacci_cap(cfg.up_candidates, window, reference[:, 2])
+    spacing = window * np.sqrt(4.0 / cfg.up_candidates)
+    up = cands[int(up_score(cands).argmax())]
+    for _ in range(3):
+        cands = np.vstack([up, fibonacci_cap(60, 1.5 * spacing, up)])
+        up = cands[int(up_score(cands).argmax())]
+        spacing /= 3
+    up /= np.linalg.norm(up)
+
+    r0 = reference[:, 0] - (reference[:, 0] @ up) * up
+    r0 /= np.linalg.norm(r0)
+    s0 = np.cross(up, r0)
+
+    def right_candidates(phi: np.ndarray) -> np.ndarray:
+        return np.cos(phi)[:, None] * r0 + np.sin(phi)[:, None] * s0
+
+    def right_score(cands: np.ndarray) -> np.ndarray:
+        p_beta = _interp(beta_prob, d @ cands.T, -1.0, 1.0)
+        positive = (np.cross(up, d) @ cands.T) > 0
+        p_sign = np.where(positive, sign_prob[:, None], 1 - sign_prob[:, None])
+        return weights @ (p_beta * p_sign)
+
+    step = np.deg2rad(1.0)
+    phi = np.arange(-window, window + step / 2, step)
+    best = phi[int(right_score(right_candidates(phi)).argmax())]
+    for _ in range(2):
+        phi = best + np.linspace(-step, step, 11)
+        best = phi[int(right_score(right_candidates(phi)).argmax())]
+        step /= 5
+    right = right_candidates(np.array([best]))[0]
+    return np.stack([right, np.cross(up, right), up], 1)

@@ -1,0 +1,79 @@
+"""ppf_tracker's geometry: the Lie group maps against scipy, PPF invariance, pair weights."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from scipy.spatial.transform import Rotation
+
+from ppf_tracker.features import estimate_normals, pair_weights, point_pair_features
+from ppf_tracker.lie import inverse, se3_exp, se3_log, so3_exp, so3_log, transform
+
+
+def _random_pose(rng: np.random.Generator) -> np.ndarray:
+    t = np.eye(4)
+    t[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+    t[:3, 3] = rng.normal(size=3)
+    return t
+
+
+def test_so3_matches_scipy_including_near_pi() -> None:
+    rng = np.random.default_rng(0)
+    vectors = [rng.normal(size=3) * s for s in (1e-8, 1e-3, 0.5, 2.0)]
+    vectors.append(np.array([0.0, 0.0, np.pi - 1e-6]))
+    for w in vectors:
+        r = so3_exp(w)
+        np.testing.assert_allclose(r, Rotation.from_rotvec(w).as_matrix(), atol=1e-9)
+        np.testing.assert_allclose(so3_exp(so3_log(r)), r, atol=1e-8)
+
+
+def test_se3_log_inverts_exp_and_composition_is_the_matrix_product() -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        xi = np.concatenate([rng.normal(size=3), rng.normal(size=3)])
+        xi[:3] *= 2.5 / max(np.linalg.norm(xi[:3]), 2.5)  # angle below pi
+        np.testing.assert_allclose(se3_log(se3_exp(xi)), xi, atol=1e-8)
+    a, b = _random_pose(rng), _random_pose(rng)
+    np.testing.assert_allclose(inverse(a) @ a, np.eye(4), atol=1e-12)
+    ra, rb = Rotation.from_matrix(a[:3, :3]), Rotation.from_matrix(b[:3, :3])
+    np.testing.assert_allclose((a @ b)[:3, :3], (ra * rb).as_matrix(), atol=1e-12)
+    # The paper's additive composition is exact only for commuting increments:
+    x, y = np.array([0, 0, 0.3, 0.1, 0, 0]), np.array([0, 0, 0.2, 0, 0.2, 0])
+    assert not np.allclose(se3_exp(x) @ se3_exp(y), se3_exp(x + y))
+    about_z = np.array([0, 0, 0.3, 0, 0, 0]), np.array([0, 0, 0.2, 0, 0, 0])
+    np.testing.assert_allclose(
+        se3_exp(about_z[0]) @ se3_exp(about_z[1]), se3_exp(about_z[0] + about_z[1]), atol=1e-12
+    )
+
+
+def test_ppf_is_unchanged_by_a_rigid_motion() -> None:
+    rng = np.random.default_rng(2)
+    grid = np.stack(np.meshgrid(np.linspace(-0.1, 0.1, 20), np.linspace(-0.05, 0.05, 10)), -1)
+    pts = np.concatenate([grid.reshape(-1, 2), 0.02 * np.sin(grid.reshape(-1, 2)[:, :1] * 30)], 1)
+    pts = pts + [0, 0, 0.7]
+    normals = estimate_normals(pts)
+    motion = _random_pose(rng)
+    moved = transform(motion, pts)
+    moved_normals = normals @ motion[:3, :3].T  # rotated, not re-estimated
+    i, j = rng.integers(0, len(pts), 300), rng.integers(0, len(pts), 300)
+    keep = i != j
+    i, j = i[keep], j[keep]
+
+    def feats(p, n):
+        p, n = (
+            torch.from_numpy(np.asarray(p, np.float32)),
+            torch.from_numpy(np.asarray(n, np.float32)),
+        )
+        return point_pair_features(p[i], n[i], p[j], n[j]).numpy(), pair_weights(n[i], n[j]).numpy()
+
+    (f0, w0), (f1, w1) = feats(pts, normals), feats(moved, moved_normals)
+    np.testing.assert_allclose(f0, f1, atol=2e-4)
+    np.testing.assert_allclose(w0, w1, atol=1e-5)
+    assert np.all((w0 >= 0.5 - 1e-6) & (w0 <= 1 + 1e-6))
+
+
+def test_normals_face_the_camera() -> None:
+    pts = np.stack(np.meshgrid(np.linspace(-0.1, 0.1, 15), np.linspace(-0.1, 0.1, 15)), -1)
+    pts = np.concatenate([pts.reshape(-1, 2), np.full((225, 1), 0.8)], 1)
+    n = estimate_normals(pts)
+    np.testing.assert_allclose(n, np.tile([0, 0, -1.0], (225, 1)), atol=1e-4)

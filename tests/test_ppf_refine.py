@@ -1,0 +1,112 @@
+"""Kinematic refinement lowers its energy and pulls joint points together; the keyframe rule."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
+from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
+from ppf_tracker.lie import se3_exp, so3_exp, so3_log, transform
+from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, refinement_energy
+
+
+def _laptop(open_rad: float):
+    """Base and lid plates (part frames at their centres) and their true camera poses."""
+    rng = np.random.default_rng(0)
+    base = rng.uniform(-1, 1, (400, 3)) * [0.15, 0.11, 0.008]
+    lid = rng.uniform(-1, 1, (400, 3)) * [0.15, 0.11, 0.004]
+    cam_from_obj = np.eye(4)
+    cam_from_obj[:3, :3] = so3_exp(np.array([2.2, 0.3, 0.1]))
+    cam_from_obj[:3, 3] = [0.02, -0.03, 0.7]
+    hinge = np.array([0.0, -0.11, 0.008])  # in the base frame, axis along x
+    lid_rest = np.eye(4)
+    lid_rest[:3, 3] = [0, 0, 0.012]
+    swing = np.eye(4)
+    swing[:3, :3] = so3_exp(np.array([open_rad, 0, 0]))
+    to_hinge, back = np.eye(4), np.eye(4)
+    to_hinge[:3, 3], back[:3, 3] = -hinge, hinge
+    poses = np.stack([cam_from_obj, cam_from_obj @ back @ swing @ to_hinge @ lid_rest])
+    joint = Joint("revolute", 0, 1, np.array([1.0, 0, 0]), hinge)
+    return [base, lid], poses, joint
+
+
+def _perturbed(poses, rng, deg=3.0, m=0.01):
+    out = []
+    for p in poses:
+        w = rng.normal(size=3)
+        v = rng.normal(size=3)
+        xi = np.concatenate([w / np.linalg.norm(w) * np.deg2rad(deg), v / np.linalg.norm(v) * m])
+        out.append(se3_exp(xi) @ p)
+    return np.stack(out)
+
+
+def test_joint_constraints_vanish_for_consistent_poses_and_move_with_the_joint() -> None:
+    models, poses, joint = _laptop(0.8)
+    constraints = joint_constraints([joint], poses)
+    np.testing.assert_allclose(constraint_residuals(constraints[0], poses), 0, atol=1e-12)
+    # turning the lid about its hinge keeps the constraint satisfied
+    _, opened, _ = _laptop(1.3)
+    np.testing.assert_allclose(constraint_residuals(constraints[0], opened), 0, atol=1e-12)
+    # sliding it does not
+    shifted = opened.copy()
+    shifted[1, :3, 3] += [0, 0.02, 0]
+    assert np.abs(constraint_residuals(constraints[0], shifted)).max() > 0.01
+
+
+def test_refinement_lowers_the_energy_and_pulls_joint_points_together() -> None:
+    models, truth, joint = _laptop(1.0)
+    constraints = joint_constraints([joint], truth)
+    rng = np.random.default_rng(3)
+    observed = [
+        transform(truth[k], m) + rng.normal(0, 0.001, m.shape) for k, m in enumerate(models)
+    ]
+    part_models = [PartModel.from_points(m) for m in models]
+    votes = _perturbed(truth, rng)
+    cfg = RefineConfig()
+    refined = refine_poses(votes, part_models, observed, constraints, cfg)
+    e0 = refinement_energy(votes, votes, part_models, observed, constraints, cfg)
+    e1 = refinement_energy(refined, votes, part_models, observed, constraints, cfg)
+    assert e1 < 0.2 * e0
+    before = np.abs(constraint_residuals(constraints[0], votes)).max()
+    after = np.abs(constraint_residuals(constraints[0], refined)).max()
+    assert after < 0.3 * before
+    for k in range(2):
+        rot = np.rad2deg(np.linalg.norm(so3_log(refined[k, :3, :3].T @ truth[k, :3, :3])))
+        assert rot < 1.0  # from 3 degrees
+        # Along the plate's normal the geometry decides (from 1 cm to a few mm); sliding in the
+        # plate's plane is left to the vote, which the test perturbed by 1 cm.
+        err = refined[k, :3, 3] - truth[k, :3, 3]
+        assert abs(err @ truth[k, :3, 2]) < 0.003
+        assert np.linalg.norm(err) < np.linalg.norm(votes[k, :3, 3] - truth[k, :3, 3])
+
+
+def test_without_kinematics_the_joint_term_is_ignored() -> None:
+    models, truth, joint = _laptop(1.0)
+    constraints = joint_constraints([joint], truth)
+    part_models = [PartModel.from_points(m) for m in models]
+    observed = [np.zeros((0, 3)), np.zeros((0, 3))]  # nothing seen: only the vote term is left
+    votes = _perturbed(truth, np.random.default_rng(4))
+    refined = refine_poses(
+        votes, part_models, observed, constraints, RefineConfig(use_kinematics=False)
+    )
+    np.testing.assert_allclose(refined, votes, atol=1e-9)
+    pulled = refine_poses(votes, part_models, observed, constraints, RefineConfig())
+    assert (
+        np.abs(constraint_residuals(constraints[0], pulled)).max()
+        < np.abs(constraint_residuals(constraints[0], votes)).max()
+    )
+
+
+def test_keyframe_energy_and_policies() -> None:
+    rng = np.random.default_rng(5)
+    cloud = rng.uniform(-0.1, 0.1, (300, 3))
+    assert keyframe_energy(cloud, cloud) == 0.0
+    near = keyframe_energy(cloud + [0.001, 0, 0], cloud)
+    far = keyframe_energy(cloud + [0.02, 0, 0], cloud)
+    assert 0 < near < 0.01 < far  # metres; phi = 0.01 separates them
+    assert keyframe_energy(np.zeros((0, 3)), cloud) == float("inf")
+    dyn = KeyframeConfig()
+    assert is_new_keyframe(dyn, 3, near) and not is_new_keyframe(dyn, 3, far)
+    fixed = KeyframeConfig(mode="fixed", interval=15)
+    assert [is_new_keyframe(fixed, n, 0.0) for n in (1, 14, 15)] == [False, False, True]
+    assert is_new_keyframe(KeyframeConfig(mode="none"), 1, far)

@@ -1,0 +1,119 @@
+"""PPF-Tracker end to end on a real (tiny) store: training lowers the loss, the checkpoint
+round-trips, ``ppfbench train`` writes a manifest, and every adapter runs in the harness."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from typer.testing import CliRunner
+
+from datasets.store import open_store
+from ppf_tracker.checkpoint import build_net, load_checkpoint, save_checkpoint
+from ppf_tracker.targets import BinSpec
+from ppf_tracker.training import (
+    TrainConfig,
+    category_statistics,
+    load_training_data,
+    loss_terms,
+    make_batch,
+    train,
+)
+
+SMALL = TrainConfig(steps=40, max_minutes=2, frames_per_video=6, pairs_per_part=64, points=256)
+PPF_METHODS = (
+    "ppf-tracker",
+    "ppf-tracker/kf-none",
+    "ppf-tracker/kf-fixed",
+    "ppf-tracker/kf-dynamic",
+    "ppf-tracker/no-kin",
+)
+
+
+@pytest.fixture(scope="module")
+def checkpoints(tiny_store, tmp_path_factory):
+    """Checkpoints for both categories of the tiny store, trained for a few steps."""
+    folder = tmp_path_factory.mktemp("checkpoints")
+    store = open_store(tiny_store)
+    for category in ("laptop", "drawer"):
+        data = load_training_data(store, category, SMALL)
+        save_checkpoint(train(data, SMALL), folder / "pm_videos" / f"{category}.pt")
+    return folder
+
+
+def test_a_few_training_steps_lower_the_loss(tiny_store) -> None:
+    store = open_store(tiny_store)
+    data = load_training_data(store, "laptop", SMALL)
+    assert data.part_names == ("base", "lid") and data.train and not data.validation
+    mean_extents, radius = category_statistics(data.train, 2)
+    bins = BinSpec(radius_m=radius)
+    batch = make_batch(data.train[:4], 2, mean_extents, bins, SMALL, np.random.default_rng(9))
+    weights = dict(zip(("trans", "orient", "scale", "mask"), SMALL.loss_weights, strict=True))
+
+    def total(net) -> float:
+        with torch.no_grad():
+            return float(sum(weights[k] * v for k, v in loss_terms(net, *batch, bins).items()))
+
+    torch.manual_seed(SMALL.seed)
+    before = total(build_net(2, bins, SMALL.net))
+    ckpt = train(data, SMALL, bins=bins)
+    assert ckpt.record["steps"] == SMALL.steps
+    assert total(ckpt.net) < 0.9 * before
+    # Deterministic with a seed.
+    again = train(data, SMALL, bins=bins)
+    for a, b in zip(ckpt.net.state_dict().values(), again.net.state_dict().values(), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_checkpoint_round_trip_and_bad_files(checkpoints, tmp_path) -> None:
+    from ppf_tracker.checkpoint import CheckpointError
+
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
+    assert ckpt.category == "laptop" and ckpt.part_names == ("base", "lid")
+    assert (checkpoints / "pm_videos" / "laptop.pt").stat().st_size < 5_000_000
+    with pytest.raises(CheckpointError, match="no PPF-Tracker checkpoint"):
+        load_checkpoint(tmp_path / "missing.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a readable"):
+        load_checkpoint(tmp_path / "junk.pt")
+
+
+def test_train_command_writes_checkpoint_and_manifest(tiny_store, tmp_path) -> None:
+    from ppfbench.cli import app
+
+    out = tmp_path / "pm_videos" / "laptop.pt"
+    args = ["train", "--data", str(tiny_store), "--category", "laptop", "--out", str(out)]
+    result = CliRunner().invoke(app, [*args, "--steps", "5"])
+    assert result.exit_code == 0, result.output
+    manifest = json.loads((out.parent / "manifest.json").read_text())
+    entry = manifest["pm_videos/laptop"]
+    assert entry["steps"] == 5 and entry["command"].startswith("ppfbench")
+    assert load_checkpoint(out).record["steps"] == 5
+    bad = CliRunner().invoke(app, ["train", "--data", str(tiny_store), "--category", "toaster"])
+    assert bad.exit_code == 2 and "no training videos of 'toaster'" in bad.output
+
+
+def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path, monkeypatch):
+    from leaderboards.runner import EvalConfig, evaluate
+
+    monkeypatch.setenv("PPFBENCH_CHECKPOINTS", str(checkpoints))
+    cfg = EvalConfig(store=str(tiny_store), methods=PPF_METHODS, split="test", frame_stride=2)
+    summary = evaluate(cfg, tmp_path / "results")
+    failures = pd.read_csv(tmp_path / "results" / "failures.csv")
+    assert failures.empty, failures.to_string()
+    assert set(summary["method"]) == set(PPF_METHODS)
+    assert np.isfinite(summary[["rot_err_deg", "trans_err_m"]].to_numpy()).all()
+    frames = pd.read_parquet(tmp_path / "results" / "per_frame.parquet")
+    assert sorted(frames["frame"].unique()) == [2, 4]
+
+
+def test_missing_checkpoint_fails_the_video_with_a_sentence(tiny_store, tmp_path, monkeypatch):
+    from leaderboards.runner import EvalConfig, evaluate
+
+    monkeypatch.setenv("PPFBENCH_CHECKPOINTS", str(tmp_path / "none"))
+    evaluate(EvalConfig(store=str(tiny_store), methods=("ppf-tracker",)), tmp_path / "r")
+    failures = pd.read_csv(tmp_path / "r" / "failures.csv")
+    assert len(failures) == 2 and failures["reason"].str.contains("no PPF-Tracker checkpoint").all()

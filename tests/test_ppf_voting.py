@@ -1,0 +1,63 @@
+"""Voting with exact (ground-truth) targets recovers a known pose; the window bounds the vote."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ppf_tracker.lie import so3_exp, so3_log
+from ppf_tracker.targets import BinSpec, pair_targets, soft_bins
+from ppf_tracker.voting import VoteConfig, fibonacci_cap, vote_centre, vote_orientation
+
+
+def _exact_votes(seed: int, spec: BinSpec):
+    rng = np.random.default_rng(seed)
+    box = rng.uniform(-1, 1, (600, 3)) * [0.15, 0.1, 0.02]
+    rot = Rotation.random(random_state=seed).as_matrix()
+    centre = rng.normal(0, 0.1, 3) + [0, 0, 0.8]
+    pts = box @ rot.T + centre
+    idx = rng.integers(0, len(pts), (500, 2))
+    idx = idx[idx[:, 0] != idx[:, 1]]
+    p_i, p_j = pts[idx[:, 0]], pts[idx[:, 1]]
+    tg = pair_targets(p_i, p_j, centre, rot[:, 2], rot[:, 0])
+    probs = {k: soft_bins(tg[k], *r, spec.smoothing_bins) for k, r in spec.ranges().items()}
+    return rng, p_i, p_j, rot, centre, probs, tg["sign"]
+
+
+def test_exact_targets_recover_the_pose_within_half_a_degree_and_2mm() -> None:
+    spec = BinSpec(radius_m=0.3)
+    cfg = VoteConfig()
+    for seed in range(6):
+        rng, p_i, p_j, rot, centre, probs, sign = _exact_votes(seed, spec)
+        weights = np.ones(len(p_i))
+        ref_rot = so3_exp(rng.normal(size=3) / np.sqrt(3) * np.deg2rad(10)) @ rot
+        ref_centre = centre + rng.normal(0, 0.015, 3)
+        c = vote_centre(p_i, p_j, probs["mu"], probs["nu"], weights, spec, ref_centre, cfg)
+        d = (p_j - p_i) / np.linalg.norm(p_j - p_i, axis=1, keepdims=True)
+        r = vote_orientation(d, probs["alpha"], probs["beta"], sign, weights, ref_rot, cfg)
+        assert np.rad2deg(np.linalg.norm(so3_log(r.T @ rot))) < 0.5
+        assert np.linalg.norm(c - centre) < 0.002
+        np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-9)
+
+
+def test_the_vote_stays_inside_its_window() -> None:
+    spec = BinSpec(radius_m=0.3)
+    cfg = VoteConfig(rotation_window_deg=10.0, centre_window_m=0.03)
+    rng, p_i, p_j, rot, centre, probs, sign = _exact_votes(0, spec)
+    weights = np.ones(len(p_i))
+    far_rot = so3_exp(np.array([0, 0.7, 0.0])) @ rot  # 40 degrees away
+    d = (p_j - p_i) / np.linalg.norm(p_j - p_i, axis=1, keepdims=True)
+    r = vote_orientation(d, probs["alpha"], probs["beta"], sign, weights, far_rot, cfg)
+    up_angle = np.rad2deg(np.arccos(np.clip(r[:, 2] @ far_rot[:, 2], -1, 1)))
+    assert up_angle <= 10.0 + 3.0  # the window plus the fine steps (at most 2.5 deg) past its edge
+    far_centre = centre + [0.2, 0, 0]
+    c = vote_centre(p_i, p_j, probs["mu"], probs["nu"], weights, spec, far_centre, cfg)
+    assert np.all(np.abs(c - far_centre) <= 0.03 + 1e-9)
+
+
+def test_fibonacci_cap_covers_the_cap_only() -> None:
+    axis = np.array([0.0, 1.0, 0.0])
+    pts = fibonacci_cap(500, np.deg2rad(20), axis)
+    np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 1, atol=1e-12)
+    angles = np.rad2deg(np.arccos(np.clip(pts @ axis, -1, 1)))
+    assert angles.max() <= 20 + 1e-9 and angles.max() > 19
