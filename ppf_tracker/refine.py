@@ -2,16 +2,18 @@
 
 Minimises over the K part poses, starting from the voted poses ``V_k``:
 
-    E = sum_k (1 / n_k) sum_p rho(||T_k m_p - p||) / sigma_geo^2       geometric term
+    E = sum_k (1 / n_k) sum_m rho(||T_k m - p_m||) / sigma_geo^2       geometric term
       + sum_k ||W log(T_k V_k^-1)||^2                                   stay near the vote
       + sum_joints sum_q ||T_child q_c - T_parent q_p||^2 / sigma_kin^2  kinematic term
 
-The geometric term matches each observed point ``p`` assigned to part k with its nearest point
-``m_p`` of the part's model (its keyframe observation, in the part frame; no ground-truth shape),
+The geometric term matches each point ``m`` of part k's model (its keyframe observation, in the
+part frame; no ground-truth shape) with its nearest observed point ``p`` assigned to the part,
 with a Huber weight ``rho``. The vote term keeps the category-level information of the vote (the
 keyframe model alone would carry the keyframe's error forward, as ICP does). The kinematic term
-is ``kinematics.py``'s. Poses are updated on the left, ``T_k <- exp(delta_k) T_k``, with se(3)
-increments ``delta = (omega, v)``; a point ``y = T m`` moves by ``omega x y + v``.
+is ``kinematics.py``'s. Each pose is updated by an se(3) increment ``delta = (omega, v)``
+applied about the part's own origin ``c`` (``y -> c + exp(omega)(y - c) + v``): about the camera
+origin a rotation would be coupled to a large translation (the lever arm of a part a metre or two
+away), and Gauss-Newton converged several times slower than ICP on dishwashers.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ class RefineConfig:
         damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
     """
 
-    iterations: int = 6
+    iterations: int = 4
     geo_sigma_m: float = 0.004
     huber_m: float = 0.01
     max_correspondence_m: float = 0.03
@@ -71,24 +73,43 @@ class PartModel:
         return PartModel(points, cKDTree(points) if len(points) else None)
 
 
-def _point_jacobian(y: np.ndarray) -> np.ndarray:
-    """(N, 3) posed points -> (N, 3, 6) Jacobian of ``exp(delta) y`` at delta = 0."""
+def _point_jacobian(y: np.ndarray, pivot: np.ndarray) -> np.ndarray:
+    """(N, 3) posed points -> (N, 3, 6) Jacobian of ``y`` under the increment ``delta`` applied
+    about ``pivot`` (3,): ``y -> pivot + exp(omega) (y - pivot) + v``."""
     jac = np.zeros((len(y), 3, 6))
-    jac[:, :, :3] = -skew(y)
+    jac[:, :, :3] = -skew(y - pivot)
     jac[:, :, 3:] = np.eye(3)
     return jac
 
 
+def _about(pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translations by ``+pivot`` and ``-pivot`` as (4, 4) poses."""
+    to, back = np.eye(4), np.eye(4)
+    to[:3, 3], back[:3, 3] = pivot, -pivot
+    return to, back
+
+
+def _vote_offset(pose: np.ndarray, vote: np.ndarray) -> np.ndarray:
+    """se(3) offset of a pose from its vote, about the pose's own origin (the part centre)."""
+    to, back = _about(pose[:3, 3])
+    return se3_log(back @ pose @ inverse(vote) @ to)
+
+
 def geometric_residuals(
-    pose: np.ndarray, model: PartModel, observed: np.ndarray, max_corr: float
+    pose: np.ndarray, model: PartModel, observed: np.ndarray, max_corr: float, tree=None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Posed model matches minus observed points (n, 3) and the matched posed model points."""
+    """Posed model points minus their nearest observed points (n, 3), and the posed model points.
+
+    Correspondences run from the model to the observation (as ICP's do): a part seen from a new
+    side has observed points the keyframe model lacks, and matching those to the model's edge
+    would drag the part along (measured: 10-30 cm drift on dishwashers).
+    """
     if model.tree is None or len(observed) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    dist, idx = model.tree.query(transform(inverse(pose), observed))
-    keep = dist < max_corr
-    matched = transform(pose, model.points[idx[keep]])
-    return matched - observed[keep], matched
+    posed = transform(pose, model.points)
+    dist, idx = (tree or cKDTree(observed)).query(posed, distance_upper_bound=max_corr)
+    keep = np.isfinite(dist)
+    return posed[keep] - observed[idx[keep]], posed[keep]
 
 
 def refinement_energy(
@@ -107,7 +128,7 @@ def refinement_energy(
             n = np.linalg.norm(r, axis=1)
             rho = np.where(n < cfg.huber_m, n**2, 2 * cfg.huber_m * n - cfg.huber_m**2)
             total += rho.mean() / cfg.geo_sigma_m**2
-        total += float(np.sum((_vote_weights(cfg) * se3_log(poses[k] @ inverse(votes[k]))) ** 2))
+        total += float(np.sum((_vote_weights(cfg) * _vote_offset(poses[k], votes[k])) ** 2))
     if cfg.use_kinematics:
         for c in constraints:
             total += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2
@@ -138,20 +159,23 @@ def refine_poses(
     n_parts = len(votes)
     poses = (votes if start is None else start).copy()
     w_vote = _vote_weights(cfg) ** 2
+    trees = [cKDTree(o) if len(o) else None for o in observed]
     for _ in range(cfg.iterations):
         h = np.zeros((6 * n_parts, 6 * n_parts))
         g = np.zeros(6 * n_parts)
         for k in range(n_parts):
             s = slice(6 * k, 6 * k + 6)
-            r, y = geometric_residuals(poses[k], models[k], observed[k], cfg.max_correspondence_m)
+            r, y = geometric_residuals(
+                poses[k], models[k], observed[k], cfg.max_correspondence_m, trees[k]
+            )
             if len(r):
                 n = np.linalg.norm(r, axis=1)
                 w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
                 w = w / (len(r) * cfg.geo_sigma_m**2)
-                jac = _point_jacobian(y)
+                jac = _point_jacobian(y, poses[k, :3, 3])
                 h[s, s] += np.einsum("n,nij,nik->jk", w, jac, jac)
                 g[s] += np.einsum("n,nij,ni->j", w, jac, r)
-            off = se3_log(poses[k] @ inverse(votes[k]))
+            off = _vote_offset(poses[k], votes[k])
             # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
             # (rotation and translation separately: one can be an outlier when the other is not)
             z = w_vote * off**2
@@ -163,7 +187,11 @@ def refine_poses(
                 _add_constraint(h, g, c, poses, 1 / cfg.kin_sigma_m**2)
         h[np.diag_indices_from(h)] += cfg.damping
         delta = np.linalg.solve(h, -g)
-        poses = np.stack([se3_exp(delta[6 * k : 6 * k + 6]) @ poses[k] for k in range(n_parts)])
+        updated = []
+        for k in range(n_parts):
+            to, back = _about(poses[k, :3, 3])
+            updated.append(to @ se3_exp(delta[6 * k : 6 * k + 6]) @ back @ poses[k])
+        poses = np.stack(updated)
     return poses
 
 
@@ -173,8 +201,8 @@ def _add_constraint(
     """Accumulate one joint's Gauss-Newton terms (the slide projection is held fixed)."""
     a, b = c.joint.parent, c.joint.child
     r = constraint_residuals(c, poses)
-    ja = -_point_jacobian(transform(poses[a], c.parent_points))
-    jb = _point_jacobian(transform(poses[b], c.child_points))
+    ja = -_point_jacobian(transform(poses[a], c.parent_points), poses[a, :3, 3])
+    jb = _point_jacobian(transform(poses[b], c.child_points), poses[b, :3, 3])
     if c.slide_direction is not None:
         s = poses[a, :3, :3] @ c.slide_direction
         proj = np.eye(3) - np.outer(s, s)

@@ -23,6 +23,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
 
@@ -44,6 +45,7 @@ class TrackerConfig:
     Attributes:
         points: points kept per frame for the encoder.
         refine_points: points of the full cloud used by the refinement and the part models.
+        align_iterations: ICP iterations that register each part's model before the refinement.
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points in a part model.
@@ -55,10 +57,11 @@ class TrackerConfig:
     """
 
     points: int = 512
-    refine_points: int = 512
+    refine_points: int = 1536
+    align_iterations: int = 30
     pairs_per_part: int = 256
     min_part_points: int = 12
-    model_points: int = 500
+    model_points: int = 1500
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
     extent_momentum: float = 0.9
@@ -183,12 +186,33 @@ class PPFTracker:
                 m = self.cfg.extent_momentum
                 self._extents[k] = m * self._extents[k] + (1 - m) * predicted
         observed = self._observed_parts(points, cloud, labels)
-        start = self._poses if self.cfg.refine.start_from_previous else None
+        start = self._poses if self.cfg.refine.start_from_previous else votes
+        start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
         self._poses = refine_poses(
             votes, self._models, observed, self._constraints, self.cfg.refine, start
         )
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
+
+    def _align(self, k: int, pose: np.ndarray, observed: np.ndarray) -> np.ndarray:
+        """Part k's model registered to its observed points from ``pose`` (open3d point-to-point
+        ICP): the refinement's starting point. Nearest-neighbour correspondences converge slowly
+        along a part's sliding directions (about 30 iterations on a dishwasher, measured), which
+        is too many for Gauss-Newton in numpy and cheap in open3d."""
+        model = self._models[k]
+        if model.tree is None or len(observed) < self.cfg.min_part_points:
+            return pose
+        result = o3d.pipelines.registration.registration_icp(
+            o3d.geometry.PointCloud(o3d.utility.Vector3dVector(model.points)),
+            o3d.geometry.PointCloud(o3d.utility.Vector3dVector(observed)),
+            self.cfg.refine.max_correspondence_m,
+            pose,
+            o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+            o3d.pipelines.registration.ICPConvergenceCriteria(
+                max_iteration=self.cfg.align_iterations
+            ),
+        )
+        return np.asarray(result.transformation) if result.fitness > 0 else pose
 
     def _observed_parts(self, points: np.ndarray, cloud, labels: np.ndarray) -> list[np.ndarray]:
         """Per part, up to ``refine_points`` points of the full cloud, each labelled like its

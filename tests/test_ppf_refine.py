@@ -62,7 +62,9 @@ def test_refinement_lowers_the_energy_and_pulls_joint_points_together() -> None:
     ]
     part_models = [PartModel.from_points(m) for m in models]
     votes = _perturbed(truth, rng)
-    cfg = RefineConfig()
+    # nearest-neighbour correspondences converge slowly: the tracker starts the refinement from
+    # an ICP alignment; from the raw votes it takes more iterations than the default
+    cfg = RefineConfig(iterations=30)
     refined = refine_poses(votes, part_models, observed, constraints, cfg)
     e0 = refinement_energy(votes, votes, part_models, observed, constraints, cfg)
     e1 = refinement_energy(refined, votes, part_models, observed, constraints, cfg)
