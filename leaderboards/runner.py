@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
@@ -211,14 +212,25 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
         for vid in videos
     ]
     todo = [j for j in jobs if not _finished(out, j)]
+    start = time.monotonic()
     run_jobs(run_eval_job, todo, executor, progress)
-    return finalise(out, cfg, jobs, workers, command)
+    wall = {"wall_s": round(time.monotonic() - start, 1), "jobs_run": len(todo)}
+    return finalise(out, cfg, jobs, workers, command, wall)
 
 
 def finalise(
-    out: Location, cfg: EvalConfig, jobs: list[EvalJob], workers: int, command: str | None = None
+    out: Location,
+    cfg: EvalConfig,
+    jobs: list[EvalJob],
+    workers: int,
+    command: str | None = None,
+    wall: dict | None = None,
 ) -> pd.DataFrame:
-    """Concatenate the per-video files and write the run's tables and record."""
+    """Concatenate the per-video files and write the run's tables and record.
+
+    ``wall`` (``wall_s``, ``jobs_run``): the wall time of this invocation's jobs, recorded in
+    run.json (a resumed run records only the jobs it ran itself).
+    """
     frames, failures = [], []
     for job in jobs:
         paths = _video_paths(out, job.method, job.video_id)
@@ -249,6 +261,7 @@ def finalise(
             "store_attrs": store_attrs,
             "n_jobs": len(jobs),
             "n_failed": len(failures),
+            **(wall or {}),
             **provenance(workers),
         },
     )

@@ -599,9 +599,15 @@ def note_lines(table: LeaderboardTable, runs: Sequence[Mapping]) -> list[str]:
         lines.append(f"No results folder of {table.dataset} was given: no measured rows.")
     for r in mine:
         rebuilt = "" if r.get("command") else " (rebuilt from run.json `config`)"
+        wall = (
+            f"; wall time {r['wall_s'] / 60:.1f} min for {r.get('jobs_run', '?')} of "
+            f"{r.get('n_jobs', '?')} video jobs"
+            if r.get("wall_s") is not None
+            else ""
+        )
         lines.append(
             f"Results folder `{r.get('folder', '?')}`: git revision "
-            f"`{r.get('git_revision', 'unrecorded')}`; command: `{run_command(r)}`{rebuilt}."
+            f"`{r.get('git_revision', 'unrecorded')}`; command: `{run_command(r)}`{rebuilt}{wall}."
         )
     return lines
 
