@@ -28,14 +28,14 @@ import torch
 from scipy.spatial import cKDTree
 
 from ppf_tracker.checkpoint import Checkpoint
+from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
 from ppf_tracker.lie import inverse, transform
 from ppf_tracker.refine import PartModel, RefineConfig, refine_poses
 from ppf_tracker.segmentation import assign_points, box_distance
-from ppf_tracker.targets import split_outputs
-from ppf_tracker.voting import VoteConfig, vote_centre, vote_orientation
+from ppf_tracker.voting import VoteConfig, vote_pose
 
 
 @dataclass(frozen=True)
@@ -86,15 +86,10 @@ class PPFTracker:
     # -- network ---------------------------------------------------------------------------
     def _encode(self, points: np.ndarray):
         cloud = cloud_inputs(points, self.cfg.points, self._rng, self.ckpt.net_config)
-        with torch.no_grad():
-            feat, mask = self.ckpt.net.encode(
-                torch.from_numpy(cloud.points)[None],
-                torch.from_numpy(cloud.normals)[None],
-                torch.from_numpy(cloud.neighbours)[None],
-            )
-        return cloud, feat[0], mask[0].numpy()[:, self._net_parts]
+        feat, mask = encode_cloud(self.ckpt.net, cloud)
+        return cloud, feat, mask[:, self._net_parts]
 
-    def _segment(self, cloud, mask: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    def _segment(self, mask: np.ndarray, distance: np.ndarray) -> np.ndarray:
         return assign_points(mask, distance, self.cfg.segment_sigma_m, self.cfg.segment_max_m)
 
     def _model_distance(self, points: np.ndarray) -> np.ndarray:
@@ -137,21 +132,29 @@ class PPFTracker:
         self._since = np.zeros(self._n_parts, np.int64)
         self._constraints = joint_constraints(list(joints), self._poses)
         cloud, _, mask = self._encode(points)
-        labels = self._segment(cloud, mask, box_distance(cloud.points, self._poses, self._extents))
-        self._models = [self._model(cloud.points[labels == k], k) for k in range(self._n_parts)]
+        labels = self._segment(mask, box_distance(cloud.points, self._poses, self._extents))
+        self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
+        self._model_clouds: list[o3d.geometry.PointCloud] = [None] * self._n_parts  # type: ignore[list-item]
+        for k in range(self._n_parts):
+            self._set_model(k, cloud.points[labels == k])
         self.keyframe_log: list[list[int]] = [[0] for _ in range(self._n_parts)]
         self._frame = 0
 
-    def _model(self, observed: np.ndarray, k: int) -> PartModel:
+    def _set_model(self, k: int, observed: np.ndarray) -> None:
+        """Part k's model: its observed points moved into the part frame by the current pose
+        (at most ``model_points``), with the open3d cloud ICP aligns (built once per model)."""
         if len(observed) > self.cfg.model_points:
             observed = observed[self._rng.choice(len(observed), self.cfg.model_points, False)]
-        return PartModel.from_points(transform(inverse(self._poses[k]), observed))
+        self._models[k] = PartModel.from_points(transform(inverse(self._poses[k]), observed))
+        self._model_clouds[k] = o3d.geometry.PointCloud(
+            o3d.utility.Vector3dVector(self._models[k].points)
+        )
 
     def step(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Track one frame: (N, 3) camera-frame points -> (K, 4, 4) poses, (K, 3) extents."""
         self._frame += 1
         cloud, feat, mask = self._encode(points)
-        labels = self._segment(cloud, mask, self._model_distance(cloud.points))
+        labels = self._segment(mask, self._model_distance(cloud.points))
         pairs = pair_inputs(
             cloud,
             labels,
@@ -162,26 +165,12 @@ class PPFTracker:
         )
         votes = self._poses.copy()
         if len(pairs.part):
-            with torch.no_grad():
-                i, j = torch.from_numpy(pairs.index[:, 0]), torch.from_numpy(pairs.index[:, 1])
-                logits = self.ckpt.net.pairs(
-                    feat[i], feat[j], pairs.ppf, torch.from_numpy(self._net_parts[pairs.part])
-                )
-            out = split_outputs(logits, self.ckpt.bins)
-            probs = {
-                k: torch.softmax(out[k], -1).numpy().astype(np.float64)
-                for k in ("mu", "nu", "alpha", "beta")
-            }
-            sign = torch.sigmoid(out["sign"]).numpy().astype(np.float64)
-            gamma = out["gamma"].numpy()
-            weights = pairs.weights.numpy().astype(np.float64)
+            dist = pair_distributions(self.ckpt.net, self.ckpt.bins, feat, pairs, self._net_parts)
             for k in np.unique(pairs.part):
                 sel = pairs.part == k
-                votes[k] = self._vote(
-                    k, cloud.points, pairs.index[sel], probs, sel, sign[sel], weights[sel]
-                )
+                votes[k] = self._vote(k, cloud.points, pairs.index[sel], dist, sel)
                 predicted = self.ckpt.mean_extents[self._net_parts[k]] * np.exp(
-                    np.average(gamma[sel], axis=0, weights=weights[sel])
+                    np.average(dist.gamma[sel], axis=0, weights=dist.weights[sel])
                 )
                 m = self.cfg.extent_momentum
                 self._extents[k] = m * self._extents[k] + (1 - m) * predicted
@@ -199,11 +188,10 @@ class PPFTracker:
         ICP): the refinement's starting point. Nearest-neighbour correspondences converge slowly
         along a part's sliding directions (about 30 iterations on a dishwasher, measured), which
         is too many for Gauss-Newton in numpy and cheap in open3d."""
-        model = self._models[k]
-        if model.tree is None or len(observed) < self.cfg.min_part_points:
+        if self._models[k].tree is None or len(observed) < self.cfg.min_part_points:
             return pose
         result = o3d.pipelines.registration.registration_icp(
-            o3d.geometry.PointCloud(o3d.utility.Vector3dVector(model.points)),
+            self._model_clouds[k],
             o3d.geometry.PointCloud(o3d.utility.Vector3dVector(observed)),
             self.cfg.refine.max_correspondence_m,
             pose,
@@ -228,36 +216,23 @@ class PPFTracker:
             full_labels = labels[nearest]
         return [full[full_labels == k] for k in range(self._n_parts)]
 
-    def _vote(self, k, points, index, probs, sel, sign, weights) -> np.ndarray:
-        """Vote part k's pose in its keyframe's quasi-canonical frame; returns camera_from_part."""
+    def _vote(self, k: int, points: np.ndarray, index: np.ndarray, dist, sel) -> np.ndarray:
+        """Vote part k's pose in its keyframe's quasi-canonical frame; returns camera_from_part.
+
+        ``index`` (P_k, 2): part k's pairs; ``sel`` selects their rows of ``dist``.
+        """
         key = self._keyframes[k]
         to_canonical = inverse(key)
-        p_i = transform(to_canonical, points[index[:, 0]])
-        p_j = transform(to_canonical, points[index[:, 1]])
-        reference = to_canonical @ self._poses[k]
-        centre = vote_centre(
-            p_i,
-            p_j,
-            probs["mu"][sel],
-            probs["nu"][sel],
-            weights,
+        increment = vote_pose(
+            transform(to_canonical, points[index[:, 0]]),
+            transform(to_canonical, points[index[:, 1]]),
+            {name: p[sel] for name, p in dist.probs.items()},
+            dist.sign[sel],
+            dist.weights[sel],
             self.ckpt.bins,
-            reference[:3, 3],
+            to_canonical @ self._poses[k],
             self.cfg.vote,
         )
-        d = p_j - p_i
-        d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
-        rotation = vote_orientation(
-            d,
-            probs["alpha"][sel],
-            probs["beta"][sel],
-            sign,
-            weights,
-            reference[:3, :3],
-            self.cfg.vote,
-        )
-        increment = np.eye(4)
-        increment[:3, :3], increment[:3, 3] = rotation, centre
         return key @ increment
 
     def _update_keyframes(self, observed: list[np.ndarray]) -> None:
@@ -272,6 +247,6 @@ class PPFTracker:
             )
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
                 self._keyframes[k] = self._poses[k]
-                self._models[k] = self._model(observed[k], k)
+                self._set_model(k, observed[k])
                 self._since[k] = 0
                 self.keyframe_log[k].append(self._frame)

@@ -26,11 +26,12 @@ import torch.nn.functional as F
 
 from ppf_tracker.checkpoint import Checkpoint, build_net
 from ppf_tracker.features import estimate_normals
+from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.lie import so3_exp, so3_log
 from ppf_tracker.network import NetConfig
 from ppf_tracker.targets import BinSpec, pair_targets, soft_bins, split_outputs
-from ppf_tracker.voting import VoteConfig, vote_centre, vote_orientation
+from ppf_tracker.voting import VoteConfig, vote_pose
 
 
 @dataclass(frozen=True)
@@ -303,57 +304,45 @@ def validate(
 ) -> dict[str, float]:
     """Single-frame figures on held-out frames: voted rotation and centre errors with the voting
     window centred on a perturbed true pose (rotation by ``rotation_deg`` about a random axis,
-    translation by ``translation_m`` in a random direction), the same errors of the perturbed
-    pose itself, and the mask head's point accuracy. Pairs are drawn with the true labels, so
+    translation by ``translation_m`` in a random direction; both sizes are returned beside the
+    errors), and the mask head's point accuracy. Pairs are drawn with the true labels, so
     the figures isolate the network and the voting."""
     n_parts = len(ckpt.part_names)
     rot_err, cen_err, mask_ok, mask_n = [], [], 0, 0
     vote_cfg = VoteConfig()
+    all_parts = np.arange(n_parts)
     for s in samples:
         cloud = cloud_inputs(s.points, points, rng, ckpt.net_config, normals=s.normals)
         labels = s.labels[cloud.index]
-        with torch.no_grad():
-            feat, mask = ckpt.net.encode(
-                torch.from_numpy(cloud.points)[None],
-                torch.from_numpy(cloud.normals)[None],
-                torch.from_numpy(cloud.neighbours)[None],
-            )
-            pr = pair_inputs(cloud, labels, n_parts, pairs_per_part, 8, rng)
-            if not len(pr.part):
-                continue
-            i, j = torch.from_numpy(pr.index[:, 0]), torch.from_numpy(pr.index[:, 1])
-            out = split_outputs(
-                ckpt.net.pairs(feat[0][i], feat[0][j], pr.ppf, torch.from_numpy(pr.part)), ckpt.bins
-            )
+        feat, mask = encode_cloud(ckpt.net, cloud)
+        pr = pair_inputs(cloud, labels, n_parts, pairs_per_part, 8, rng)
+        if not len(pr.part):
+            continue
+        dist = pair_distributions(ckpt.net, ckpt.bins, feat, pr, all_parts)
         own = labels < n_parts
-        mask_ok += int((mask[0].argmax(-1).numpy()[own] == labels[own]).sum())
+        mask_ok += int((mask.argmax(-1)[own] == labels[own]).sum())
         mask_n += int(own.sum())
-        probs = {
-            k: torch.softmax(out[k], -1).numpy().astype(np.float64)
-            for k in ("mu", "nu", "alpha", "beta")
-        }
-        sign = torch.sigmoid(out["sign"]).numpy()
-        w = pr.weights.numpy().astype(np.float64)
         for k in np.unique(pr.part):
             sel = pr.part == k
-            p_i = cloud.points[pr.index[sel, 0]].astype(np.float64)
-            p_j = cloud.points[pr.index[sel, 1]].astype(np.float64)
             truth = s.poses[k]
             axis = rng.normal(size=3)
             axis *= np.deg2rad(rotation_deg) / np.linalg.norm(axis)
-            ref_rot = so3_exp(axis) @ truth[:3, :3]
+            reference = truth.copy()
+            reference[:3, :3] = so3_exp(axis) @ truth[:3, :3]
             direction = rng.normal(size=3)
-            ref_t = truth[:3, 3] + translation_m * direction / np.linalg.norm(direction)
-            c = vote_centre(
-                p_i, p_j, probs["mu"][sel], probs["nu"][sel], w[sel], ckpt.bins, ref_t, vote_cfg
+            reference[:3, 3] += translation_m * direction / np.linalg.norm(direction)
+            voted = vote_pose(
+                cloud.points[pr.index[sel, 0]].astype(np.float64),
+                cloud.points[pr.index[sel, 1]].astype(np.float64),
+                {name: p[sel] for name, p in dist.probs.items()},
+                dist.sign[sel],
+                dist.weights[sel],
+                ckpt.bins,
+                reference,
+                vote_cfg,
             )
-            d = p_j - p_i
-            d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
-            r = vote_orientation(
-                d, probs["alpha"][sel], probs["beta"][sel], sign[sel], w[sel], ref_rot, vote_cfg
-            )
-            rot_err.append(np.rad2deg(np.linalg.norm(so3_log(r.T @ truth[:3, :3]))))
-            cen_err.append(np.linalg.norm(c - truth[:3, 3]))
+            rot_err.append(np.rad2deg(np.linalg.norm(so3_log(voted[:3, :3].T @ truth[:3, :3]))))
+            cen_err.append(np.linalg.norm(voted[:3, 3] - truth[:3, 3]))
     return {
         "frames": len(samples),
         "rotation_error_deg": float(np.mean(rot_err)) if rot_err else float("nan"),

@@ -210,3 +210,27 @@ def vote_orientation(
         step /= 5
     right = right_candidates(np.array([best]))[0]
     return np.stack([right, np.cross(up, right), up], 1)
+
+
+def vote_pose(
+    p_i: np.ndarray,
+    p_j: np.ndarray,
+    probs: dict[str, np.ndarray],
+    sign_prob: np.ndarray,
+    weights: np.ndarray,
+    spec: BinSpec,
+    reference: np.ndarray,
+    cfg: VoteConfig,
+) -> np.ndarray:
+    """A part's (4, 4) pose from its pairs: the centre and the orientation, each voted in its
+    window around the (4, 4) ``reference``; ``probs`` holds the (P, bins) distributions of
+    ``mu``, ``nu``, ``alpha`` and ``beta``."""
+    centre = vote_centre(p_i, p_j, probs["mu"], probs["nu"], weights, spec, reference[:3, 3], cfg)
+    d = p_j - p_i
+    d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    rotation = vote_orientation(
+        d, probs["alpha"], probs["beta"], sign_prob, weights, reference[:3, :3], cfg
+    )
+    pose = np.eye(4)
+    pose[:3, :3], pose[:3, 3] = rotation, centre
+    return pose
