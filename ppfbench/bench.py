@@ -1,7 +1,8 @@
 """``make bench``: throughput figures, printed with the machine and written as JSON.
 
-Generation: for each PM-Videos category, a store of four videos (two per worker at the default
-two workers) is generated from scratch with a warm process pool; frames per second counts every
+Generation: for each category of each dataset (PM-Videos, ReArt-Videos, RobotArm-Videos), a store
+of four videos (two per worker at the default two workers) is generated from scratch with a warm
+process pool; frames per second counts every
 frame written (kinematics, ray casting, sampling, compression and writing together) over the
 wall time of the whole ``generate`` call.
 
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datasets.config import PM_CATEGORIES, SplitPlan, profile_config
+from datasets.config import DATASETS, SplitPlan, profile_config
 from datasets.generate import generate
 from leaderboards.machine import describe_machine, machine_line
 from metrics.bench import bench_metrics
@@ -62,39 +63,48 @@ def _import_pipeline(_: int) -> None:
     time.sleep(0.5)  # hold this worker so that the next warm-up task starts the other one
 
 
+def _generation_config(dataset: str, category: str, videos: int, frames: int):
+    """A quick-profile configuration of ``videos`` train videos of one category (the robot has
+    one instance, so its videos are several of that instance; the others, one per instance)."""
+    plan = (
+        SplitPlan(1, videos, frames)
+        if dataset == "robotarm_videos"
+        else SplitPlan(videos, 1, frames)
+    )
+    return profile_config(
+        "quick", dataset, categories=(category,), train=plan, test=SplitPlan(0, 1, frames)
+    )
+
+
 def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
-    """Frames per second per category."""
+    """Frames per second per dataset and category."""
     rows = []
     executor = local_executor(workers)
     try:
         _warm(executor)
-        for category in PM_CATEGORIES:
-            cfg = profile_config(
-                "quick",
-                categories=(category,),
-                train=SplitPlan(videos, 1, frames),
-                test=SplitPlan(0, 1, frames),
-            )
-            with tempfile.TemporaryDirectory() as tmp:
-                out = Path(tmp) / "bench.zarr"
-                t0 = time.perf_counter()
-                generate(cfg, out, executor=executor, render_threads=1 if executor else 0)
-                wall = time.perf_counter() - t0
-            rows.append(
-                {
-                    "dataset": "pm_videos",
-                    "category": category,
-                    "videos": videos,
-                    "frames": videos * frames,
-                    "workers": workers,
-                    "wall_s": round(wall, 3),
-                    "frames_per_s": round(videos * frames / wall, 1),
-                }
-            )
-            print(
-                f"  {category:<12} {rows[-1]['frames']:>5} frames  {wall:6.1f} s  "
-                f"{rows[-1]['frames_per_s']:6.1f} frames/s"
-            )
+        for dataset in DATASETS:
+            for category in profile_config("quick", dataset).categories:
+                cfg = _generation_config(dataset, category, videos, frames)
+                with tempfile.TemporaryDirectory() as tmp:
+                    out = Path(tmp) / "bench.zarr"
+                    t0 = time.perf_counter()
+                    generate(cfg, out, executor=executor, render_threads=1 if executor else 0)
+                    wall = time.perf_counter() - t0
+                rows.append(
+                    {
+                        "dataset": dataset,
+                        "category": category,
+                        "videos": videos,
+                        "frames": videos * frames,
+                        "workers": workers,
+                        "wall_s": round(wall, 3),
+                        "frames_per_s": round(videos * frames / wall, 1),
+                    }
+                )
+                print(
+                    f"  {dataset:<16} {category:<12} {rows[-1]['frames']:>5} frames  "
+                    f"{wall:6.1f} s  {rows[-1]['frames_per_s']:6.1f} frames/s"
+                )
     finally:
         if executor is not None:
             executor.shutdown()
@@ -214,7 +224,7 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     """Run every benchmark, print a table and write ``out/bench.json``."""
     machine = describe_machine()
     print(f"machine: {machine_line(machine)}")
-    print(f"generation (PM-Videos, 640x480 ray casting, {workers} workers):")
+    print(f"generation (quick-profile scenes, {frames} frames per video, {workers} workers):")
     result = {"machine": machine, "generation": bench_generation(frames, workers)}
     print("metrics (100,000 frame-parts, one process):")
     result["metrics"] = bench_metrics(100_000)

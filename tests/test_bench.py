@@ -1,0 +1,39 @@
+"""``make bench``'s configurations and its PPF-Tracker-to-icp ratios (no timing here)."""
+
+from __future__ import annotations
+
+import pytest
+
+from datasets.config import DATASETS, profile_config
+from datasets.generate import plan_jobs
+from ppfbench.bench import _generation_config, speed_ratios
+
+
+@pytest.mark.parametrize("dataset", DATASETS)
+def test_generation_config_has_four_train_videos_of_each_category(dataset, tmp_path):
+    for category in profile_config("quick", dataset).categories:
+        _, jobs = plan_jobs(_generation_config(dataset, category, 4, 7), tmp_path / "b.zarr")
+        assert len(jobs) == 4
+        assert {j.category for j in jobs} == {category}
+        assert {j.split for j in jobs} == {"train"}
+        assert {j.n_frames for j in jobs} == {7}
+        assert len({j.video_id for j in jobs}) == 4
+
+
+def test_speed_ratios_against_icp_of_the_same_run():
+    rows = [
+        {"method": "icp", "categories": {"laptop": {"median_ms": 20.0, "p95_ms": 30.0}}},
+        {
+            "method": "ppf-tracker",
+            "categories": {
+                "laptop": {"median_ms": 50.0, "p95_ms": 60.0},
+                "drawer": {"median_ms": 150.0, "p95_ms": 170.0},
+            },
+        },
+    ]
+    out = {r["category"]: r for r in speed_ratios(rows)}
+    assert out["laptop"]["ratio_to_icp"] == 2.5
+    assert out["laptop"]["target_ms"] == 70.0
+    assert out["drawer"]["ratio_to_icp"] is None  # icp has no drawer in this run
+    assert out["drawer"]["target_ms"] == 160.0
+    assert speed_ratios(rows[:1]) == []
