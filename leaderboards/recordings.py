@@ -66,7 +66,9 @@ def select_worst(
 ) -> list[tuple[str, str]]:
     """The (method, video) pairs of the ``k`` worst videos by mean rotation error.
 
-    The mean is over every scored frame and part of the video. Ties (and NaN means, which come
+    The mean is over every scored frame and part of the video. Each video appears once, with
+    the method that did worst on it (two methods with one configuration, such as
+    ``ppf-tracker`` and ``ppf-tracker/kf-dynamic``, would otherwise fill two places). Ties (and NaN means, which come
     last) are broken by method, then video name, so the answer is deterministic.
 
     Args:
@@ -81,6 +83,7 @@ def select_worst(
     means["_nan"] = means["rot_err_deg"].isna()
     means["_neg"] = -means["rot_err_deg"].fillna(0.0)
     means = means.sort_values(["_nan", "_neg", "method", "video"], kind="mergesort")
+    means = means.drop_duplicates("video", keep="first")
     return [(str(m), str(v)) for m, v in zip(means["method"], means["video"], strict=True)][:k]
 
 

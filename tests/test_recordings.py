@@ -57,7 +57,7 @@ def _per_frame(rows: list[tuple[str, str, float]]) -> pd.DataFrame:
     )
 
 
-def test_select_worst_orders_by_mean_rotation_error_with_ties_by_name():
+def test_select_worst_orders_distinct_videos_by_mean_rotation_error_with_ties_by_name():
     per_frame = _per_frame(
         [
             ("icp", "b", 5.0),
@@ -69,7 +69,8 @@ def test_select_worst_orders_by_mean_rotation_error_with_ties_by_name():
     )
     # one frame with a large error lifts icp/b's mean above 20
     per_frame.loc[(per_frame.video == "b") & (per_frame.frame == 2), "rot_err_deg"] = 60.0
-    assert select_worst(per_frame, 3) == [("icp", "b"), ("icp", "a"), ("static", "a")]
+    # video a once, with its first method by name among the tied worst
+    assert select_worst(per_frame, 3) == [("icp", "b"), ("icp", "a"), ("static", "c")]
     assert select_worst(per_frame, 10)[-1] == ("ppf/kf", "d")  # NaN means come last
     assert select_worst(per_frame, 2, method="static") == [("static", "a"), ("static", "c")]
     assert select_worst(per_frame, 0) == []
