@@ -68,8 +68,9 @@ def select_worst(
 
     The mean is over every scored frame and part of the video. Each video appears once, with
     the method that did worst on it (two methods with one configuration, such as
-    ``ppf-tracker`` and ``ppf-tracker/kf-dynamic``, would otherwise fill two places). Ties (and NaN means, which come
-    last) are broken by method, then video name, so the answer is deterministic.
+    ``ppf-tracker`` and ``ppf-tracker/kf-dynamic``, would otherwise fill two places). Ties (and
+    NaN means, which come last) are broken by method, then video name, so the answer is
+    deterministic.
 
     Args:
         per_frame: a results folder's ``per_frame.parquet``.
