@@ -107,7 +107,8 @@ def geometric_residuals(
     if model.tree is None or len(observed) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
     posed = transform(pose, model.points)
-    dist, idx = (tree or cKDTree(observed)).query(posed, distance_upper_bound=max_corr)
+    tree = cKDTree(observed) if tree is None else tree
+    dist, idx = tree.query(posed, distance_upper_bound=max_corr)
     keep = np.isfinite(dist)
     return posed[keep] - observed[idx[keep]], posed[keep]
 
