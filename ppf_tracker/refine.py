@@ -44,6 +44,8 @@ class RefineConfig:
         start_from_previous: start the iterations at the previous frame's estimate (whose
             model correspondences are nearer at small inter-frame motion) instead of the vote.
         damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
+        model_points: at most this many points of a part's model enter the geometric term (an
+            even stride through the model; the term is a mean, so its scale is unchanged).
     """
 
     iterations: int = 4
@@ -57,6 +59,7 @@ class RefineConfig:
     start_from_previous: bool = True
     vote_cauchy: float = 1.0
     damping: float = 1e-6
+    model_points: int = 600
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,6 +74,44 @@ class PartModel:
         """Build from (M, 3) part-frame points (M may be 0)."""
         points = np.asarray(points, np.float64).reshape(-1, 3)
         return PartModel(points, cKDTree(points) if len(points) else None)
+
+
+def thin_model(model: PartModel, max_points: int) -> PartModel:
+    """The model, or every s-th of its points when it has more than ``max_points``."""
+    if len(model.points) <= max_points:
+        return model
+    step = -(-len(model.points) // max_points)
+    return PartModel.from_points(model.points[::step])
+
+
+def fuse_model(
+    model: PartModel,
+    new: np.ndarray,
+    spacing_factor: float,
+    max_points: int,
+    rng: np.random.Generator,
+) -> PartModel:
+    """The model grown by the (N, 3) part-frame points it does not cover yet.
+
+    A new point is added when it lies farther than ``spacing_factor`` times the new points' mean
+    nearest-neighbour spacing from every model point; at most ``max_points`` in all (a random
+    subset of the additions). The old points stay as they are, so a keyframe taken at a slightly
+    wrong pose adds its error only where it shows new surface, instead of moving the whole model.
+    """
+    new = np.asarray(new, np.float64).reshape(-1, 3)
+    if model.tree is None:
+        return PartModel.from_points(new[:max_points])
+    if len(new) < 2:
+        return model
+    spacing, _ = cKDTree(new).query(new, k=[2])
+    gap, _ = model.tree.query(new)
+    new = new[gap > spacing_factor * float(np.mean(spacing))]
+    room = max_points - len(model.points)
+    if room <= 0 or len(new) == 0:
+        return model
+    if len(new) > room:
+        new = new[rng.choice(len(new), room, replace=False)]
+    return PartModel.from_points(np.concatenate([model.points, new]))
 
 
 def _point_jacobian(y: np.ndarray, pivot: np.ndarray) -> np.ndarray:
@@ -159,6 +200,7 @@ def refine_poses(
     """
     n_parts = len(votes)
     poses = (votes if start is None else start).copy()
+    models = [thin_model(m, cfg.model_points) for m in models]
     w_vote = _vote_weights(cfg) ** 2
     trees = [cKDTree(o) if len(o) else None for o in observed]
     for _ in range(cfg.iterations):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import open3d as o3d
@@ -33,7 +34,7 @@ from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
 from ppf_tracker.lie import inverse, transform
-from ppf_tracker.refine import PartModel, RefineConfig, refine_poses
+from ppf_tracker.refine import PartModel, RefineConfig, fuse_model, refine_poses, thin_model
 from ppf_tracker.segmentation import assign_points, box_distance
 from ppf_tracker.voting import VoteConfig, vote_pose
 
@@ -49,6 +50,11 @@ class TrackerConfig:
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points in a part model.
+        model_update: what a new keyframe does to the part's model: ``replace`` (its
+            observation becomes the model) or ``fuse`` (the observation's points farther than
+            ``fuse_spacing`` times the observation's mean point spacing from the model are
+            added, up to ``fused_points`` in all; the model's old points stay where they are).
+        fuse_spacing, fused_points: see ``model_update``.
         segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
         extent_momentum: weight of the previous extents in their running average.
         vote, refine, keyframes: the sub-configurations.
@@ -62,6 +68,9 @@ class TrackerConfig:
     pairs_per_part: int = 256
     min_part_points: int = 12
     model_points: int = 1500
+    model_update: Literal["replace", "fuse"] = "fuse"
+    fuse_spacing: float = 2.0
+    fused_points: int = 4000
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
     extent_momentum: float = 0.9
@@ -146,9 +155,25 @@ class PPFTracker:
         if len(observed) > self.cfg.model_points:
             observed = observed[self._rng.choice(len(observed), self.cfg.model_points, False)]
         self._models[k] = PartModel.from_points(transform(inverse(self._poses[k]), observed))
-        self._model_clouds[k] = o3d.geometry.PointCloud(
-            o3d.utility.Vector3dVector(self._models[k].points)
+        self._set_model_cloud(k)
+
+    def _set_model_cloud(self, k: int) -> None:
+        """The open3d cloud of part k's model that ICP aligns (thinned like the refinement's)."""
+        points = thin_model(self._models[k], self.cfg.refine.model_points).points
+        self._model_clouds[k] = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+
+    def _fuse_model(self, k: int, observed: np.ndarray) -> None:
+        """Grow part k's model by the observed (camera-frame) points it does not cover yet."""
+        before = self._models[k]
+        self._models[k] = fuse_model(
+            before,
+            transform(inverse(self._poses[k]), np.asarray(observed, np.float64)),
+            self.cfg.fuse_spacing,
+            self.cfg.fused_points,
+            self._rng,
         )
+        if self._models[k] is not before:
+            self._set_model_cloud(k)
 
     def step(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Track one frame: (N, 3) camera-frame points -> (K, 4, 4) poses, (K, 3) extents."""
@@ -247,6 +272,9 @@ class PPFTracker:
             )
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
                 self._keyframes[k] = self._poses[k]
-                self._set_model(k, observed[k])
+                if self.cfg.model_update == "fuse":
+                    self._fuse_model(k, observed[k])
+                else:
+                    self._set_model(k, observed[k])
                 self._since[k] = 0
                 self.keyframe_log[k].append(self._frame)

@@ -1,4 +1,5 @@
-"""Kinematic refinement lowers its energy and pulls joint points together; the keyframe rule."""
+"""Kinematic refinement lowers its energy and pulls joint points together; part models fuse and
+thin; the keyframe rule."""
 
 from __future__ import annotations
 
@@ -7,7 +8,14 @@ import numpy as np
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
 from ppf_tracker.lie import se3_exp, so3_exp, so3_log, transform
-from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, refinement_energy
+from ppf_tracker.refine import (
+    PartModel,
+    RefineConfig,
+    fuse_model,
+    refine_poses,
+    refinement_energy,
+    thin_model,
+)
 
 
 def _laptop(open_rad: float):
@@ -112,3 +120,27 @@ def test_keyframe_energy_and_policies() -> None:
     fixed = KeyframeConfig(mode="fixed", interval=15)
     assert [is_new_keyframe(fixed, n, 0.0) for n in (1, 14, 15)] == [False, False, True]
     assert is_new_keyframe(KeyframeConfig(mode="none"), 1, far)
+
+
+def test_fusing_adds_only_uncovered_surface_and_keeps_the_old_points() -> None:
+    rng = np.random.default_rng(3)
+    plate = rng.uniform(-1, 1, (600, 3)) * [0.1, 0.1, 0.0]
+    left, right = plate[plate[:, 0] < 0.02], plate[plate[:, 0] > -0.02]  # overlap 4 cm wide
+    model = PartModel.from_points(left)
+    fused = fuse_model(model, right, 2.0, 4000, rng)
+    np.testing.assert_array_equal(fused.points[: len(left)], left)
+    added = fused.points[len(left) :]
+    assert len(added) and (added[:, 0] > 0.0).all()  # nothing from the covered overlap...
+    assert (added[:, 0] > 0.03).mean() > 0.9  # ...which is close to all of right's new side
+    assert fuse_model(fused, right, 2.0, 4000, rng) is fused  # nothing new the second time
+    capped = fuse_model(model, right, 2.0, len(left) + 10, rng)
+    assert len(capped.points) == len(left) + 10
+    assert len(fuse_model(PartModel.from_points(np.zeros((0, 3))), right, 2.0, 50, rng).points) == 50
+
+
+def test_thinning_keeps_an_even_subset() -> None:
+    model = PartModel.from_points(np.arange(3000, dtype=float).reshape(1000, 3))
+    thin = thin_model(model, 300)
+    assert len(thin.points) <= 300 and len(thin.points) >= 250
+    np.testing.assert_array_equal(thin.points, model.points[:: -(-1000 // 300)])
+    assert thin_model(model, 1000) is model
