@@ -135,7 +135,8 @@ def test_fusing_adds_only_uncovered_surface_and_keeps_the_old_points() -> None:
     assert fuse_model(fused, right, 2.0, 4000, rng) is fused  # nothing new the second time
     capped = fuse_model(model, right, 2.0, len(left) + 10, rng)
     assert len(capped.points) == len(left) + 10
-    assert len(fuse_model(PartModel.from_points(np.zeros((0, 3))), right, 2.0, 50, rng).points) == 50
+    empty = PartModel.from_points(np.zeros((0, 3)))
+    assert len(fuse_model(empty, right, 2.0, 50, rng).points) == 50
 
 
 def test_thinning_keeps_an_even_subset() -> None:
