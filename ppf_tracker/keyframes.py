@@ -44,14 +44,18 @@ class KeyframeConfig:
     phi_m: float = 0.01
 
 
-def keyframe_energy(predicted: np.ndarray, observed: np.ndarray) -> float:
+def keyframe_energy(
+    predicted: np.ndarray, observed: np.ndarray, tree: cKDTree | None = None
+) -> float:
     """``(D_C + D_H) / |P|`` in metres, for (M, 3) predicted and (N, 3) observed points.
 
+    ``tree``: a k-d tree of ``predicted`` when one exists (the distances are rigid-invariant, so
+    the tracker passes its model's tree and the observation moved into the part frame).
     Returns ``inf`` when either cloud is empty.
     """
     if len(predicted) == 0 or len(observed) == 0:
         return float("inf")
-    dist, _ = cKDTree(predicted).query(observed)
+    dist, _ = (cKDTree(predicted) if tree is None else tree).query(observed)
     return float(dist.sum() + dist.max()) / len(observed)
 
 

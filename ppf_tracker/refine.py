@@ -101,13 +101,13 @@ def fuse_model(
     new = np.asarray(new, np.float64).reshape(-1, 3)
     if model.tree is None:
         return PartModel.from_points(new[:max_points])
-    if len(new) < 2:
+    room = max_points - len(model.points)
+    if len(new) < 2 or room <= 0:
         return model
     spacing, _ = cKDTree(new).query(new, k=[2])
     gap, _ = model.tree.query(new)
     new = new[gap > spacing_factor * float(np.mean(spacing))]
-    room = max_points - len(model.points)
-    if room <= 0 or len(new) == 0:
+    if len(new) == 0:
         return model
     if len(new) > room:
         new = new[rng.choice(len(new), room, replace=False)]

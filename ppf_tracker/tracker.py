@@ -266,7 +266,11 @@ class PPFTracker:
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
             energy = (
-                keyframe_energy(transform(self._poses[k], self._models[k].points), observed[k])
+                keyframe_energy(
+                    self._models[k].points,
+                    transform(inverse(self._poses[k]), observed[k]),
+                    self._models[k].tree,
+                )
                 if self.cfg.keyframes.mode == "dynamic"
                 else 0.0
             )
