@@ -4,14 +4,14 @@ The dynamic rule (the paper's Sec. 3.1): the energy
 
     E = (D_C + D_H) / |P|
 
-between the posed part model ``P_hat`` (the part's keyframe observation moved by the current
-estimate) and the observed points ``P`` assigned to the part. The paper leaves the distances'
-exact form open; here ``D_C`` is the chamfer distance from every observed point to its nearest
-posed model point, **summed** (metres), ``D_H`` the largest of those distances (the directed
-Hausdorff distance, metres) and ``|P|`` the number of observed points, so ``E`` is in metres:
-the mean distance of the observation from the posed model, plus a small outlier term. When
-``E < phi`` (the paper's ``phi = 0.01``, 1 cm) the frame is consistent with the model and becomes
-the part's new keyframe.
+between the posed part model ``P_hat`` (built from the part's keyframe observations, moved by
+the current estimate) and the observed points ``P`` assigned to the part. The paper leaves the
+distances' exact form open; here ``D_C`` is the chamfer distance from every observed point to
+its nearest posed model point, **summed** (metres), ``D_H`` the largest of those distances (the
+directed Hausdorff distance, metres) and ``|P|`` the number of observed points, so ``E`` is in
+metres: the mean distance of the observation from the posed model, plus a small outlier term.
+When ``E < phi`` (the paper's ``phi = 0.01``, 1 cm) the frame is consistent with the model and
+becomes the part's new keyframe.
 
 Why directed (observed to model) and not symmetric: the symmetric sum also counts model points
 that this view does not see, so ``E`` grows with the model's size and with every change of view;

@@ -6,14 +6,15 @@ Minimises over the K part poses, starting from the voted poses ``V_k``:
       + sum_k ||W log(T_k V_k^-1)||^2                                   stay near the vote
       + sum_joints sum_q ||T_child q_c - T_parent q_p||^2 / sigma_kin^2  kinematic term
 
-The geometric term matches each point ``m`` of part k's model (its keyframe observation, in the
-part frame; no ground-truth shape) with its nearest observed point ``p`` assigned to the part,
-with a Huber weight ``rho``. The vote term keeps the category-level information of the vote (the
-keyframe model alone would carry the keyframe's error forward, as ICP does). The kinematic term
-is ``kinematics.py``'s. Each pose is updated by an se(3) increment ``delta = (omega, v)``
-applied about the part's own origin ``c`` (``y -> c + exp(omega)(y - c) + v``): about the camera
-origin a rotation would be coupled to a large translation (the lever arm of a part a metre or two
-away), and Gauss-Newton converged several times slower than ICP on dishwashers.
+The geometric term matches each point ``m`` of part k's model (built from its keyframe
+observations, in the part frame; no ground-truth shape) with its nearest observed point ``p``
+assigned to the part, with a Huber weight ``rho``. The vote term keeps the category-level
+information of the vote (the keyframe model alone would carry the keyframe's error forward, as
+ICP does). The kinematic term is ``kinematics.py``'s. Each pose is updated by an se(3) increment
+``delta = (omega, v)`` applied about the part's own origin ``c`` (``y -> c + exp(omega)(y - c) +
+v``): about the camera origin a rotation would be coupled to a large translation (the lever arm
+of a part a metre or two away), and Gauss-Newton converged several times slower than ICP on
+dishwashers.
 """
 
 from __future__ import annotations

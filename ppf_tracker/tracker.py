@@ -14,7 +14,8 @@ Per frame:
    group, see ``lie.py``).
 5. All parts are refined together (``refine.py``): keyframe models, the votes, the joints.
 6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
-   keyframe; a new keyframe's observation, moved into the part frame, is the part's new model.
+   keyframe; a new keyframe's observation, moved into the part frame, grows the part's model
+   (``model_update``: the points the model does not cover yet are added) or replaces it.
 """
 
 from __future__ import annotations
