@@ -50,7 +50,8 @@ class TrackerConfig:
         align_iterations: ICP iterations that register each part's model before the refinement.
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
-        model_points: at most this many points in a part model.
+        model_points: at most this many points of one observation in a part model (the first
+            model, and every replaced one).
         model_update: what a new keyframe does to the part's model: ``replace`` (its
             observation becomes the model) or ``fuse`` (the observation's points farther than
             ``fuse_spacing`` times the observation's mean point spacing from the model are
@@ -144,6 +145,7 @@ class PPFTracker:
         cloud, _, mask = self._encode(points)
         labels = self._segment(mask, box_distance(cloud.points, self._poses, self._extents))
         self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
+        self._thin_models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
         self._model_clouds: list[o3d.geometry.PointCloud] = [None] * self._n_parts  # type: ignore[list-item]
         for k in range(self._n_parts):
             self._set_model(k, cloud.points[labels == k])
@@ -156,25 +158,24 @@ class PPFTracker:
         if len(observed) > self.cfg.model_points:
             observed = observed[self._rng.choice(len(observed), self.cfg.model_points, False)]
         self._models[k] = PartModel.from_points(transform(inverse(self._poses[k]), observed))
-        self._set_model_cloud(k)
+        self._thin_model(k)
 
-    def _set_model_cloud(self, k: int) -> None:
-        """The open3d cloud of part k's model that ICP aligns (thinned like the refinement's)."""
-        points = thin_model(self._models[k], self.cfg.refine.model_points).points
-        self._model_clouds[k] = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    def _thin_model(self, k: int) -> None:
+        """Part k's thinned model, which the refinement and ICP use, and its open3d cloud
+        (derived once per model change, not per frame)."""
+        self._thin_models[k] = thin_model(self._models[k], self.cfg.refine.model_points)
+        self._model_clouds[k] = o3d.geometry.PointCloud(
+            o3d.utility.Vector3dVector(self._thin_models[k].points)
+        )
 
-    def _fuse_model(self, k: int, observed: np.ndarray) -> None:
-        """Grow part k's model by the observed (camera-frame) points it does not cover yet."""
+    def _fuse_model(self, k: int, local: np.ndarray) -> None:
+        """Grow part k's model by the (N, 3) part-frame points it does not cover yet."""
         before = self._models[k]
         self._models[k] = fuse_model(
-            before,
-            transform(inverse(self._poses[k]), np.asarray(observed, np.float64)),
-            self.cfg.fuse_spacing,
-            self.cfg.fused_points,
-            self._rng,
+            before, local, self.cfg.fuse_spacing, self.cfg.fused_points, self._rng
         )
         if self._models[k] is not before:
-            self._set_model_cloud(k)
+            self._thin_model(k)
 
     def step(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Track one frame: (N, 3) camera-frame points -> (K, 4, 4) poses, (K, 3) extents."""
@@ -204,7 +205,7 @@ class PPFTracker:
         start = self._poses if self.cfg.refine.start_from_previous else votes
         start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
         self._poses = refine_poses(
-            votes, self._models, observed, self._constraints, self.cfg.refine, start
+            votes, self._thin_models, observed, self._constraints, self.cfg.refine, start
         )
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
@@ -266,19 +267,17 @@ class PPFTracker:
         for k in range(self._n_parts):
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
+            local = transform(inverse(self._poses[k]), observed[k])  # in the part frame
+            model = self._models[k]
             energy = (
-                keyframe_energy(
-                    self._models[k].points,
-                    transform(inverse(self._poses[k]), observed[k]),
-                    self._models[k].tree,
-                )
+                keyframe_energy(model.points, local, model.tree)
                 if self.cfg.keyframes.mode == "dynamic"
                 else 0.0
             )
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
                 self._keyframes[k] = self._poses[k]
                 if self.cfg.model_update == "fuse":
-                    self._fuse_model(k, observed[k])
+                    self._fuse_model(k, local)
                 else:
                     self._set_model(k, observed[k])
                 self._since[k] = 0

@@ -2,9 +2,8 @@
 
 Generation: for each category of each dataset (PM-Videos, ReArt-Videos, RobotArm-Videos), a store
 of four videos (two per worker at the default two workers) is generated from scratch with a warm
-process pool; frames per second counts every
-frame written (kinematics, ray casting, sampling, compression and writing together) over the
-wall time of the whole ``generate`` call.
+process pool; frames per second counts every frame written (kinematics, ray casting, sampling,
+compression and writing together) over the wall time of the whole ``generate`` call.
 
 Metrics: every error function on 100,000 realistic frame-parts in this process.
 
