@@ -141,7 +141,7 @@ def run_video_job(job: VideoJob) -> str:
     for attempt in range(MAX_ATTEMPTS):
         rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index, attempt)
         try:
-            attrs, obs, gt = _draw_video(job, cfg, obj, kin, rng)
+            attrs, obs, gt = draw_video(job, cfg, obj, kin, rng)
             break
         except ObjectNotVisible as exc:
             if attempt == MAX_ATTEMPTS - 1:
@@ -154,8 +154,9 @@ def run_video_job(job: VideoJob) -> str:
     return job.video_id
 
 
-def _draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict, dict, dict]:
-    """One drawn video: attributes, observation and ground-truth arrays.
+def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict, dict, dict]:
+    """One drawn video: attributes, observation and ground-truth arrays (nothing is written;
+    ``job.store`` is only recorded).
 
     Raises:
         ObjectNotVisible: the object has no visible pixel in some frame.

@@ -92,7 +92,9 @@ class PPFNet(nn.Module):
 
     def _ppf_inputs(self, ppf: torch.Tensor) -> torch.Tensor:
         """Distances in units of the category scale, angles in units of pi."""
-        scale = torch.tensor([1.0 / self.scale_m, 1 / np.pi, 1 / np.pi, 1 / np.pi])
+        scale = torch.tensor(
+            [1.0 / self.scale_m, 1 / np.pi, 1 / np.pi, 1 / np.pi], device=ppf.device
+        )
         return ppf * scale
 
     def encode(
@@ -128,7 +130,7 @@ class PPFNet(nn.Module):
     ) -> torch.Tensor:
         """Pair logits (P, n_outputs) from features (P, F) of both points, PPF (P, 4), part (P,)."""
         h = self.pair(torch.cat([feat_i, feat_j, self._ppf_inputs(ppf)], -1))
-        out = torch.empty(h.shape[0], self.n_outputs, dtype=h.dtype)
+        out = torch.empty(h.shape[0], self.n_outputs, dtype=h.dtype, device=h.device)
         for k in torch.unique(part).tolist():
             sel = part == k
             out[sel] = h[sel] @ self.pair_out[k] + self.pair_bias[k]

@@ -349,32 +349,75 @@ def evaluate(
 
 @app.command()
 def train(
-    data: Annotated[str, typer.Option(help="The store whose train split is used.")],
+    data: Annotated[
+        str,
+        typer.Option(
+            help="The store whose train split is used: its instances are drawn afresh "
+            "(--source stream) or its training frames are read (--source store)."
+        ),
+    ],
     category: Annotated[str, typer.Option(help="The category to train, e.g. laptop.")],
     out: Annotated[
         Path | None,
         typer.Option(help="The checkpoint (default ppf_tracker/checkpoints/DATASET/CATEGORY.pt)."),
     ] = None,
-    minutes: Annotated[float, typer.Option(help="Wall-clock budget, minutes.")] = 10.0,
-    steps: Annotated[int, typer.Option(help="Optimiser steps (at most).")] = 3000,
+    minutes: Annotated[float, typer.Option(help="Wall-clock budget of this run, minutes.")] = 10.0,
+    steps: Annotated[
+        int, typer.Option(help="Optimiser steps of the whole schedule (learning-rate decay).")
+    ] = 3000,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Train on from the checkpoint at --out.")
+    ] = False,
+    source: Annotated[
+        str, typer.Option(help="stream (new frames drawn while training) or store.")
+    ] = "stream",
+    data_workers: Annotated[
+        int, typer.Option(help="Processes that render the stream (one core each).")
+    ] = 1,
+    fresh_per_step: Annotated[
+        int,
+        typer.Option(help="New frames per step of 8 (the rest from the ring of recent frames)."),
+    ] = 4,
+    validate_every: Annotated[
+        int, typer.Option(help="Steps between validation points (and saved checkpoints).")
+    ] = 500,
+    device: Annotated[str, typer.Option(help="cpu, or cuda where a GPU is present.")] = "cpu",
     seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
 ) -> None:
-    """Train PPF-Tracker's network for one category on a store's train split."""
+    """Train PPF-Tracker's network for one category on a store's train split; the checkpoint,
+    its validation curve (PNG) and its manifest entry are saved at every validation point."""
     from datasets.store import StoreError, open_store
     from leaderboards.machine import machine_line
     from leaderboards.provenance import git_revision
     from ppf_tracker.checkpoint import default_path
     from ppf_tracker.training import TrainConfig, TrainingError, train_category
 
-    if minutes <= 0 or steps <= 0 or threads <= 0:
-        fail("--minutes, --steps and --threads must be positive")
+    if min(minutes, steps, threads, data_workers, validate_every, fresh_per_step) <= 0:
+        fail(
+            "--minutes, --steps, --threads, --data-workers, --fresh-per-step and "
+            "--validate-every must be positive"
+        )
+    if source not in ("stream", "store"):
+        fail(f"unknown --source {source!r}; known: stream, store")
+    if device not in ("cpu", "cuda"):
+        fail(f"unknown --device {device!r}; known: cpu, cuda")
     try:
         store = open_store(data)
     except StoreError as exc:
         fail(str(exc))
     target = out or default_path(str(store.attrs["dataset"]), category)
-    cfg = TrainConfig(steps=steps, max_minutes=minutes, seed=seed, threads=threads)
+    cfg = TrainConfig(
+        steps=steps,
+        max_minutes=minutes,
+        seed=seed,
+        threads=threads,
+        source=source,
+        data_workers=data_workers,
+        fresh_per_step=min(fresh_per_step, 8),
+        validate_every=validate_every,
+        device=device,
+    )
     progress = _train_progress(f"train {category}")
     try:
         entry = train_category(
@@ -384,16 +427,22 @@ def train(
             cfg,
             progress,
             {"command": _command_line(), "git_revision": git_revision(), "machine": machine_line()},
+            resume=resume,
         )
     except TrainingError as exc:
         fail(str(exc))
     v = entry["validation"]
-    typer.echo(
-        f"{target}: {entry['steps']} steps in {entry['train_seconds']:.0f} s, "
-        f"{entry['size_bytes'] / 1e6:.2f} MB; validation ({v['frames']} held-out frames): "
+    figures = (
         f"rotation {v['rotation_error_deg']:.2f} deg, centre {v['centre_error_m'] * 100:.2f} cm "
         f"from a {v['reference_rotation_deg']:g} deg / {v['reference_translation_m'] * 100:g} cm "
         f"reference, mask accuracy {v['mask_accuracy']:.2f}"
+        if "rotation_error_deg" in v
+        else "no validation frames"
+    )
+    typer.echo(
+        f"{target}: {entry['steps']} of {entry['schedule_steps']} steps in "
+        f"{entry['train_seconds']:.0f} s, {entry['size_bytes'] / 1e6:.2f} MB; validation "
+        f"({v['frames']} held-out frames): {figures}"
     )
 
 

@@ -23,7 +23,16 @@ from ppf_tracker.training import (
     train,
 )
 
-SMALL = TrainConfig(steps=40, max_minutes=2, frames_per_video=6, pairs_per_part=64, points=256)
+SMALL = TrainConfig(
+    steps=40,
+    max_minutes=2,
+    batch=4,
+    frames_per_video=6,
+    pairs_per_part=64,
+    points=256,
+    source="store",
+    warmup_steps=5,
+)
 PPF_METHODS = (
     "ppf-tracker",
     "ppf-tracker/kf-none",
@@ -86,14 +95,14 @@ def test_train_command_writes_checkpoint_and_manifest(tiny_store, tmp_path) -> N
 
     out = tmp_path / "pm_videos" / "laptop.pt"
     args = ["train", "--data", str(tiny_store), "--category", "laptop", "--out", str(out)]
-    result = CliRunner().invoke(app, [*args, "--steps", "5"])
+    result = CliRunner().invoke(app, [*args, "--steps", "5", "--source", "store"])
     assert result.exit_code == 0, result.output
     manifest = json.loads((out.parent / "manifest.json").read_text())
     entry = manifest["pm_videos/laptop"]
     assert entry["steps"] == 5 and entry["command"].startswith("ppfbench")
     assert load_checkpoint(out).record["steps"] == 5
     bad = CliRunner().invoke(app, ["train", "--data", str(tiny_store), "--category", "toaster"])
-    assert bad.exit_code == 2 and "no training videos of 'toaster'" in bad.output
+    assert bad.exit_code == 2 and "no videos of 'toaster'" in bad.output
 
 
 def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path, monkeypatch):
