@@ -107,3 +107,8 @@ def orthonormalise(r: np.ndarray) -> np.ndarray:
     u, _, vt = np.linalg.svd(r)
     d = np.sign(np.linalg.det(u @ vt))
     return u @ np.diag([1.0, 1.0, d]) @ vt
+
+
+def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle, degrees, between the rotations of two (4, 4) poses (or (3, 3) rotations)."""
+    return float(np.degrees(np.linalg.norm(so3_log(a[:3, :3].T @ b[:3, :3]))))

@@ -3,7 +3,7 @@
 Minimises over the K part poses, starting from the voted poses ``V_k``:
 
     E = sum_k (1 / n_k) sum_m rho(||T_k m - p_m||) / sigma_geo^2       geometric term
-      + sum_k ||W log(T_k V_k^-1)||^2                                   stay near the vote
+      + sum_k c^2 log(1 + ||W log(T_k V_k^-1)||^2 / c^2)                stay near the vote
       + sum_joints sum_q ||T_child q_c - T_parent q_p||^2 / sigma_kin^2  kinematic term
 
 The geometric term matches each point ``m`` of part k's model (built from its keyframe
@@ -15,6 +15,11 @@ ICP does). The kinematic term is ``kinematics.py``'s. Each pose is updated by an
 v``): about the camera origin a rotation would be coupled to a large translation (the lever arm
 of a part a metre or two away), and Gauss-Newton converged several times slower than ICP on
 dishwashers.
+
+The iterations are Levenberg-Marquardt's: a step is kept only when it lowers ``E`` (with fresh
+correspondences), else the damping grows and a shorter step is tried. Plain Gauss-Newton steps
+sometimes overshot into a pose far worse than the one they started from (measured: a laptop
+validation video jumped from 2.6 to 36 degrees for one frame, which counts the track as lost).
 """
 
 from __future__ import annotations
@@ -38,7 +43,11 @@ class RefineConfig:
         huber_m: Huber threshold of a point residual, metres.
         max_correspondence_m: model matches farther than this are dropped, metres.
         vote_sigma_deg, vote_sigma_m: how far the refinement may move from the vote.
-        kin_sigma_m: scale of a joint point's disagreement, metres.
+        kin_sigma_m: scale of a joint point's disagreement, metres: about the uncertainty of
+            the perturbed axes a tracker is given (point 1 cm, direction 3 degrees over the
+            10 cm axis span); at 4 mm one badly registered part dragged its neighbours along
+            (a laptop validation video: a good base turned 36 degrees to meet a lid 89 degrees
+            off).
         use_kinematics: False drops the kinematic term (the ``no-kin`` ablation).
         vote_cauchy: scale of the vote term's Cauchy weight, in units of the vote sigmas (the
             weight halves at this distance; a huge value keeps the plain quadratic).
@@ -55,7 +64,7 @@ class RefineConfig:
     max_correspondence_m: float = 0.03
     vote_sigma_deg: float = 3.0
     vote_sigma_m: float = 0.05
-    kin_sigma_m: float = 0.004
+    kin_sigma_m: float = 0.01
     use_kinematics: bool = True
     start_from_previous: bool = True
     vote_cauchy: float = 1.0
@@ -164,18 +173,9 @@ def refinement_energy(
     cfg: RefineConfig,
 ) -> float:
     """The objective E above at the given (K, 4, 4) poses (for tests and diagnostics)."""
-    total = 0.0
-    for k in range(len(poses)):
-        r, _ = geometric_residuals(poses[k], models[k], observed[k], cfg.max_correspondence_m)
-        if len(r):
-            n = np.linalg.norm(r, axis=1)
-            rho = np.where(n < cfg.huber_m, n**2, 2 * cfg.huber_m * n - cfg.huber_m**2)
-            total += rho.mean() / cfg.geo_sigma_m**2
-        total += float(np.sum((_vote_weights(cfg) * _vote_offset(poses[k], votes[k])) ** 2))
-    if cfg.use_kinematics:
-        for c in constraints:
-            total += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2
-    return total
+    models = [thin_model(m, cfg.model_points) for m in models]
+    trees = [cKDTree(o) if len(o) else None for o in observed]
+    return _linearise(poses, votes, models, observed, trees, constraints, cfg)[0]
 
 
 def _vote_weights(cfg: RefineConfig) -> np.ndarray:
@@ -189,8 +189,10 @@ def refine_poses(
     constraints: list[JointConstraint],
     cfg: RefineConfig,
     start: np.ndarray | None = None,
-) -> np.ndarray:
-    """Refined (K, 4, 4) poses from the voted (K, 4, 4) ones.
+    return_energy: bool = False,
+) -> np.ndarray | tuple[np.ndarray, float]:
+    """Refined (K, 4, 4) poses from the voted (K, 4, 4) ones (and the objective there, with
+    ``return_energy``).
 
     Args:
         votes: voted camera_from_part poses.
@@ -199,44 +201,76 @@ def refine_poses(
         constraints: joint constraints (ignored when ``cfg.use_kinematics`` is False).
         start: (K, 4, 4) where the iterations start (default: the votes).
     """
-    n_parts = len(votes)
     poses = (votes if start is None else start).copy()
     models = [thin_model(m, cfg.model_points) for m in models]
-    w_vote = _vote_weights(cfg) ** 2
     trees = [cKDTree(o) if len(o) else None for o in observed]
+    energy, h, g = _linearise(poses, votes, models, observed, trees, constraints, cfg)
+    lam = 0.0
     for _ in range(cfg.iterations):
-        h = np.zeros((6 * n_parts, 6 * n_parts))
-        g = np.zeros(6 * n_parts)
-        for k in range(n_parts):
-            s = slice(6 * k, 6 * k + 6)
-            r, y = geometric_residuals(
-                poses[k], models[k], observed[k], cfg.max_correspondence_m, trees[k]
-            )
-            if len(r):
-                n = np.linalg.norm(r, axis=1)
-                w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
-                w = w / (len(r) * cfg.geo_sigma_m**2)
-                jac = _point_jacobian(y, poses[k, :3, 3])
-                h[s, s] += np.einsum("n,nij,nik->jk", w, jac, jac)
-                g[s] += np.einsum("n,nij,ni->j", w, jac, r)
-            off = _vote_offset(poses[k], votes[k])
-            # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
-            # (rotation and translation separately: one can be an outlier when the other is not)
-            z = w_vote * off**2
-            robust = 1.0 / (1.0 + np.repeat([z[:3].sum(), z[3:].sum()], 3) / cfg.vote_cauchy**2)
-            h[s, s] += np.diag(robust * w_vote)
-            g[s] += robust * w_vote * off
-        if cfg.use_kinematics:
-            for c in constraints:
-                _add_constraint(h, g, c, poses, 1 / cfg.kin_sigma_m**2)
-        h[np.diag_indices_from(h)] += cfg.damping
-        delta = np.linalg.solve(h, -g)
-        updated = []
-        for k in range(n_parts):
-            to, back = _about(poses[k, :3, 3])
-            updated.append(to @ se3_exp(delta[6 * k : 6 * k + 6]) @ back @ poses[k])
-        poses = np.stack(updated)
-    return poses
+        damped = h + np.diag(cfg.damping + lam * np.diag(h))
+        candidate = _apply_increment(poses, np.linalg.solve(damped, -g))
+        new = _linearise(candidate, votes, models, observed, trees, constraints, cfg)
+        if new[0] <= energy:  # accept, and trust the Gauss-Newton model more
+            poses, (energy, h, g) = candidate, new
+            lam = 0.0 if lam < 1e-3 else lam / 10
+        else:  # reject: a shorter, more gradient-like step next
+            lam = 1e-2 if lam == 0 else 10 * lam
+    return (poses, energy) if return_energy else poses
+
+
+def _apply_increment(poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """Every pose moved by its se(3) block of ``delta``, about its own origin."""
+    updated = []
+    for k in range(len(poses)):
+        to, back = _about(poses[k, :3, 3])
+        updated.append(to @ se3_exp(delta[6 * k : 6 * k + 6]) @ back @ poses[k])
+    return np.stack(updated)
+
+
+def _linearise(
+    poses: np.ndarray,
+    votes: np.ndarray,
+    models: list[PartModel],
+    observed: list[np.ndarray],
+    trees: list,
+    constraints: list[JointConstraint],
+    cfg: RefineConfig,
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """The objective at ``poses`` (Huber and Cauchy weighted, as iteratively reweighted least
+    squares sees it) and its Gauss-Newton normal equations ``(h, g)``."""
+    n_parts = len(poses)
+    w_vote = _vote_weights(cfg) ** 2
+    h = np.zeros((6 * n_parts, 6 * n_parts))
+    g = np.zeros(6 * n_parts)
+    energy = 0.0
+    for k in range(n_parts):
+        s = slice(6 * k, 6 * k + 6)
+        r, y = geometric_residuals(
+            poses[k], models[k], observed[k], cfg.max_correspondence_m, trees[k]
+        )
+        if len(r):
+            n = np.linalg.norm(r, axis=1)
+            rho = np.where(n < cfg.huber_m, n**2, 2 * cfg.huber_m * n - cfg.huber_m**2)
+            energy += rho.mean() / cfg.geo_sigma_m**2
+            w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
+            w = w / (len(r) * cfg.geo_sigma_m**2)
+            jac = _point_jacobian(y, poses[k, :3, 3])
+            h[s, s] += np.einsum("n,nij,nik->jk", w, jac, jac)
+            g[s] += np.einsum("n,nij,ni->j", w, jac, r)
+        off = _vote_offset(poses[k], votes[k])
+        # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
+        # (rotation and translation separately: one can be an outlier when the other is not)
+        z = w_vote * off**2
+        z_rt = np.array([z[:3].sum(), z[3:].sum()]) / cfg.vote_cauchy**2
+        energy += float(cfg.vote_cauchy**2 * np.log1p(z_rt).sum())
+        robust = 1.0 / (1.0 + np.repeat(z_rt, 3))
+        h[s, s] += np.diag(robust * w_vote)
+        g[s] += robust * w_vote * off
+    if cfg.use_kinematics:
+        for c in constraints:
+            energy += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2
+            _add_constraint(h, g, c, poses, 1 / cfg.kin_sigma_m**2)
+    return energy, h, g
 
 
 def _add_constraint(

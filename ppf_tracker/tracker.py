@@ -34,7 +34,7 @@ from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
-from ppf_tracker.lie import inverse, transform
+from ppf_tracker.lie import inverse, rotation_angle_deg, transform
 from ppf_tracker.refine import PartModel, RefineConfig, fuse_model, refine_poses, thin_model
 from ppf_tracker.segmentation import assign_points, box_distance
 from ppf_tracker.voting import VoteConfig, vote_pose
@@ -48,6 +48,14 @@ class TrackerConfig:
         points: points kept per frame for the encoder.
         refine_points: points of the full cloud used by the refinement and the part models.
         align_iterations: ICP iterations that register each part's model before the refinement.
+        align_gate_deg: an ICP registration that turns the part by more than this from where
+            it started is not used (the refinement starts from the previous estimate): a thin or
+            small part spins about its long axis under ICP (measured on eyeglass temples: ICP
+            starts 30-150 degrees off). On the 20 PM-Videos validation videos 20 degrees lowered
+            the mean rotation error from 6.7 to 5.8 (stride 1) and 12.3 to 7.0 degrees
+            (stride 4), with the kinematic sigma at 1 cm.
+        restart_from_votes: also refine from the votes and keep the result of lower energy (on
+            those videos: better means at stride 4, more lost parts at stride 1; off).
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points of one observation in a part model (the first
@@ -67,6 +75,8 @@ class TrackerConfig:
     points: int = 512
     refine_points: int = 1536
     align_iterations: int = 30
+    align_gate_deg: float = 20.0
+    restart_from_votes: bool = False
     pairs_per_part: int = 256
     min_part_points: int = 12
     model_points: int = 1500
@@ -204,9 +214,15 @@ class PPFTracker:
         observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
         start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
-        self._poses = refine_poses(
-            votes, self._thin_models, observed, self._constraints, self.cfg.refine, start
+        self._poses, energy = refine_poses(
+            votes, self._thin_models, observed, self._constraints, self.cfg.refine, start, True
         )
+        if self.cfg.restart_from_votes:  # a second start: the votes (a lost part is re-found)
+            from_votes, energy_votes = refine_poses(
+                votes, self._thin_models, observed, self._constraints, self.cfg.refine, votes, True
+            )
+            if energy_votes < energy:
+                self._poses = from_votes
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
 
@@ -227,7 +243,10 @@ class PPFTracker:
                 max_iteration=self.cfg.align_iterations
             ),
         )
-        return np.asarray(result.transformation) if result.fitness > 0 else pose
+        aligned = np.asarray(result.transformation)
+        if result.fitness <= 0 or rotation_angle_deg(aligned, pose) > self.cfg.align_gate_deg:
+            return pose
+        return aligned
 
     def _observed_parts(self, points: np.ndarray, cloud, labels: np.ndarray) -> list[np.ndarray]:
         """Per part, up to ``refine_points`` points of the full cloud, each labelled like its
