@@ -46,16 +46,21 @@ class _PpfAdapter:
 
     def reset(self, init: InitInfo) -> None:
         ckpt = _checkpoint(str(checkpoint_dir()), init.dataset, init.category)
-        self._tracker = PPFTracker(ckpt, self.config)
+        self._tracker = PPFTracker(ckpt, self.config.for_dataset(init.dataset))
         joints = [
             Joint(j.type, j.parent, j.child, j.axis_direction, j.axis_point) for j in init.joints
         ]
         self._tracker.reset(
-            init.observation.points, init.part_names, init.part_poses, init.part_extents, joints
+            init.observation.points,
+            init.part_names,
+            init.part_poses,
+            init.part_extents,
+            joints,
+            init.observation.timestamp,
         )
 
     def step(self, obs: Observation) -> PartEstimates:
-        poses, extents = self._tracker.step(obs.points)
+        poses, extents = self._tracker.step(obs.points, obs.timestamp)
         return PartEstimates(poses, extents)
 
 

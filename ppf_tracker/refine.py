@@ -53,6 +53,12 @@ class RefineConfig:
             weight halves at this distance; a huge value keeps the plain quadratic).
         start_from_previous: start the iterations at the previous frame's estimate (whose
             model correspondences are nearer at small inter-frame motion) instead of the vote.
+        root_motion_deg_per_s, root_motion_m_per_s: a quadratic prior on the motion of every
+            root part (one that is no joint's child: it moves only as the whole object does
+            relative to the camera) from the previous frame's estimate, its sigmas these rates
+            times the time between the two frames (None: off). It decides only where the other
+            terms are flat: a rotationally symmetric root (a robot's base) turned about its
+            axis under the kinematic pull of its neighbours without it.
         damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
         model_points: at most this many points of a part's model enter the geometric term (an
             even stride through the model; the term is a mean, so its scale is unchanged).
@@ -68,6 +74,8 @@ class RefineConfig:
     use_kinematics: bool = True
     start_from_previous: bool = True
     vote_cauchy: float = 1.0
+    root_motion_deg_per_s: float | None = 30.0
+    root_motion_m_per_s: float = 0.3
     damping: float = 1e-6
     model_points: int = 600
 
@@ -178,8 +186,13 @@ def refinement_energy(
     return _linearise(poses, votes, models, observed, trees, constraints, cfg)[0]
 
 
+def sigma_weights(sigma_deg: float, sigma_m: float) -> np.ndarray:
+    """(6,) inverse sigmas of an se(3) offset: rotation (given in degrees) and translation."""
+    return np.array([1 / np.deg2rad(sigma_deg)] * 3 + [1 / sigma_m] * 3)
+
+
 def _vote_weights(cfg: RefineConfig) -> np.ndarray:
-    return np.array([1 / np.deg2rad(cfg.vote_sigma_deg)] * 3 + [1 / cfg.vote_sigma_m] * 3)
+    return sigma_weights(cfg.vote_sigma_deg, cfg.vote_sigma_m)
 
 
 def refine_poses(
@@ -190,6 +203,8 @@ def refine_poses(
     cfg: RefineConfig,
     start: np.ndarray | None = None,
     return_energy: bool = False,
+    previous: np.ndarray | None = None,
+    motion_weights: np.ndarray | None = None,
 ) -> np.ndarray | tuple[np.ndarray, float]:
     """Refined (K, 4, 4) poses from the voted (K, 4, 4) ones (and the objective there, with
     ``return_energy``).
@@ -200,16 +215,19 @@ def refine_poses(
         observed: per part, (n_k, 3) observed points assigned to it, camera frame, metres.
         constraints: joint constraints (ignored when ``cfg.use_kinematics`` is False).
         start: (K, 4, 4) where the iterations start (default: the votes).
+        previous: (K, 4, 4) the previous frame's estimates, and ``motion_weights`` (K, 6) the
+            motion prior's inverse sigmas per part (rotation rad, translation m; 0: no prior).
     """
     poses = (votes if start is None else start).copy()
     models = [thin_model(m, cfg.model_points) for m in models]
     trees = [cKDTree(o) if len(o) else None for o in observed]
-    energy, h, g = _linearise(poses, votes, models, observed, trees, constraints, cfg)
+    fixed = (votes, models, observed, trees, constraints, cfg, previous, motion_weights)
+    energy, h, g = _linearise(poses, *fixed)
     lam = 0.0
     for _ in range(cfg.iterations):
         damped = h + np.diag(cfg.damping + lam * np.diag(h))
         candidate = _apply_increment(poses, np.linalg.solve(damped, -g))
-        new = _linearise(candidate, votes, models, observed, trees, constraints, cfg)
+        new = _linearise(candidate, *fixed)
         if new[0] <= energy:  # accept, and trust the Gauss-Newton model more
             poses, (energy, h, g) = candidate, new
             lam = 0.0 if lam < 1e-3 else lam / 10
@@ -235,6 +253,8 @@ def _linearise(
     trees: list,
     constraints: list[JointConstraint],
     cfg: RefineConfig,
+    previous: np.ndarray | None = None,
+    motion_weights: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray, np.ndarray]:
     """The objective at ``poses`` (Huber and Cauchy weighted, as iteratively reweighted least
     squares sees it) and its Gauss-Newton normal equations ``(h, g)``."""
@@ -266,6 +286,12 @@ def _linearise(
         robust = 1.0 / (1.0 + np.repeat(z_rt, 3))
         h[s, s] += np.diag(robust * w_vote)
         g[s] += robust * w_vote * off
+        if previous is not None and motion_weights is not None and motion_weights[k].any():
+            w_motion = motion_weights[k] ** 2
+            moved = _vote_offset(poses[k], previous[k])
+            energy += float(np.sum(w_motion * moved**2))
+            h[s, s] += np.diag(w_motion)
+            g[s] += w_motion * moved
     if cfg.use_kinematics:
         for c in constraints:
             energy += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2

@@ -2,6 +2,8 @@
 keyframe policies (the paper's Algorithm 1). Numpy in, poses out; no harness types.
 
 Per frame:
+0. Where the crop holds the support the object stands on, its plane's points are dropped
+   (``remove_support``, ``support.py``).
 1. The cloud is subsampled; normals (towards the camera) and neighbourhoods are built, and the
    SE(3)-invariant encoder runs once for all parts (features and mask logits).
 2. Points are assigned to parts: the mask head's logits plus a geometric prior (distance to each
@@ -12,7 +14,10 @@ Per frame:
    ``K``; the centre and the orientation are voted in windows around the previous estimate's
    increment ``K^-1 T_{t-1}``; the voted increment ``dT`` gives ``T = K dT`` (composed in the
    group, see ``lie.py``).
-5. All parts are refined together (``refine.py``): keyframe models, the votes, the joints.
+5. Each part's model is registered to its points by ICP from the previous estimate (a
+   registration that turns the part by more than ``align_gate_deg`` is not used), and all
+   parts are refined together from there (``refine.py``): keyframe models, the votes, the
+   joints, and a prior on the root part's motion since the previous frame.
 6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
    keyframe; a new keyframe's observation, moved into the part frame, grows the part's model
    (``model_update``: the points the model does not cover yet are added) or replaces it.
@@ -35,8 +40,16 @@ from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
 from ppf_tracker.lie import inverse, rotation_angle_deg, transform
-from ppf_tracker.refine import PartModel, RefineConfig, fuse_model, refine_poses, thin_model
+from ppf_tracker.refine import (
+    PartModel,
+    RefineConfig,
+    fuse_model,
+    refine_poses,
+    sigma_weights,
+    thin_model,
+)
 from ppf_tracker.segmentation import assign_points, box_distance
+from ppf_tracker.support import support_points
 from ppf_tracker.voting import VoteConfig, vote_pose
 
 
@@ -77,6 +90,7 @@ class TrackerConfig:
     align_iterations: int = 30
     align_gate_deg: float = 20.0
     restart_from_votes: bool = False
+    remove_support: bool = False
     pairs_per_part: int = 256
     min_part_points: int = 12
     model_points: int = 1500
@@ -92,9 +106,32 @@ class TrackerConfig:
     threads: int = 1
     seed: int = 0
 
+    def for_dataset(self, dataset: str) -> TrackerConfig:
+        """A copy with the dataset's own settings (:data:`DATASET_SETTINGS`) applied."""
+        changes = DATASET_SETTINGS.get(dataset, {})
+        refine = dataclasses.replace(self.refine, **changes.get("refine", {}))
+        return dataclasses.replace(self, refine=refine, **changes.get("tracker", {}))
+
     def with_keyframes(self, **changes) -> TrackerConfig:
         """A copy with keyframe settings changed (for the ablations)."""
         return dataclasses.replace(self, keyframes=dataclasses.replace(self.keyframes, **changes))
+
+
+DATASET_SETTINGS: dict[str, dict[str, dict]] = {
+    # Chosen on validation videos (held-out train instances; for the robot, videos of another
+    # store seed), mean rotation error over the categories (or the robot's links), stride 1:
+    # - ReArt-Videos (20 videos): a tight kinematic sigma (4 mm) and no root-motion prior,
+    #   6.4 degrees against 7.3 with the defaults; dropping the support plane made it 9.0.
+    "reart_videos": {"refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None}},
+    # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
+    #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
+    #   from 22.6 to 2.2 degrees and the mean over the links from 25.0 to 16.3.
+    "robotarm_videos": {
+        "tracker": {"remove_support": True},
+        "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
+    },
+}
+"""Settings per dataset that differ from :class:`TrackerConfig`'s defaults (PM-Videos')."""
 
 
 class PPFTracker:
@@ -128,6 +165,7 @@ class PPFTracker:
         poses: np.ndarray,
         extents: np.ndarray,
         joints: list[Joint],
+        timestamp: float | None = None,
     ) -> None:
         """Start a video.
 
@@ -137,6 +175,7 @@ class PPFTracker:
             poses: (K, 4, 4) initial camera_from_part poses.
             extents: (K, 3) initial extents, metres.
             joints: the kinematic tree, axes in the parent frames.
+            timestamp: frame 0's time, seconds (None: no motion prior).
         """
         unknown = [n for n in part_names if n not in self.ckpt.part_names]
         if unknown:
@@ -152,6 +191,11 @@ class PPFTracker:
         self._keyframes = self._poses.copy()
         self._since = np.zeros(self._n_parts, np.int64)
         self._constraints = joint_constraints(list(joints), self._poses)
+        children = {j.child for j in joints}
+        self._roots = np.array([k not in children for k in range(self._n_parts)])
+        self._root = int(np.flatnonzero(self._roots)[0])
+        self._time = timestamp
+        points = self._without_support(points)
         cloud, _, mask = self._encode(points)
         labels = self._segment(mask, box_distance(cloud.points, self._poses, self._extents))
         self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
@@ -187,9 +231,13 @@ class PPFTracker:
         if self._models[k] is not before:
             self._thin_model(k)
 
-    def step(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Track one frame: (N, 3) camera-frame points -> (K, 4, 4) poses, (K, 3) extents."""
+    def step(
+        self, points: np.ndarray, timestamp: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Track one frame: (N, 3) camera-frame points and the frame's time (seconds; None:
+        no motion prior) -> (K, 4, 4) poses, (K, 3) extents."""
         self._frame += 1
+        points = self._without_support(points)
         cloud, feat, mask = self._encode(points)
         labels = self._segment(mask, self._model_distance(cloud.points))
         pairs = pair_inputs(
@@ -214,17 +262,52 @@ class PPFTracker:
         observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
         start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
-        self._poses, energy = refine_poses(
-            votes, self._thin_models, observed, self._constraints, self.cfg.refine, start, True
-        )
-        if self.cfg.restart_from_votes:  # a second start: the votes (a lost part is re-found)
-            from_votes, energy_votes = refine_poses(
-                votes, self._thin_models, observed, self._constraints, self.cfg.refine, votes, True
+        previous = self._poses
+        motion = self._motion_weights(timestamp)
+
+        def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
+            return refine_poses(
+                votes,
+                self._thin_models,
+                observed,
+                self._constraints,
+                self.cfg.refine,
+                begin,
+                return_energy=True,
+                previous=previous,
+                motion_weights=motion,
             )
+
+        self._poses, energy = refine(start)
+        if self.cfg.restart_from_votes:  # a second start: the votes (a lost part is re-found)
+            from_votes, energy_votes = refine(votes)
             if energy_votes < energy:
                 self._poses = from_votes
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
+
+    def _motion_weights(self, timestamp: float | None) -> np.ndarray | None:
+        """(K, 6) inverse sigmas of the root parts' motion prior since the previous frame."""
+        cfg = self.cfg.refine
+        if timestamp is None or self._time is None or cfg.root_motion_deg_per_s is None:
+            self._time = timestamp
+            return None
+        dt = max(float(timestamp) - self._time, 1e-3)
+        self._time = float(timestamp)
+        weights = np.zeros((self._n_parts, 6))
+        weights[self._roots] = sigma_weights(
+            cfg.root_motion_deg_per_s * dt, cfg.root_motion_m_per_s * dt
+        )
+        return weights
+
+    def _without_support(self, points: np.ndarray) -> np.ndarray:
+        """The (N, 3) cloud less the support plane's points (when ``remove_support``)."""
+        if not self.cfg.remove_support:
+            return points
+        drop = support_points(
+            np.asarray(points, np.float64), self._poses, self._extents, self._root
+        )
+        return points[~drop] if (~drop).sum() >= self.cfg.points // 4 else points
 
     def _align(self, k: int, pose: np.ndarray, observed: np.ndarray) -> np.ndarray:
         """Part k's model registered to its observed points from ``pose`` (open3d point-to-point

@@ -376,7 +376,7 @@ def train(
     ] = 1,
     fresh_per_step: Annotated[
         int,
-        typer.Option(help="New frames per step of 8 (the rest from the ring of recent frames)."),
+        typer.Option(help="New frames per step of 8 (the rest: from the ring of recent frames)."),
     ] = 4,
     validate_every: Annotated[
         int, typer.Option(help="Steps between validation points (and saved checkpoints).")
@@ -414,7 +414,7 @@ def train(
         threads=threads,
         source=source,
         data_workers=data_workers,
-        fresh_per_step=min(fresh_per_step, 8),
+        fresh_per_step=min(fresh_per_step, TrainConfig.batch),
         validate_every=validate_every,
         device=device,
     )

@@ -1,0 +1,95 @@
+"""The support plane is dropped only where it is one (below the object, outside its boxes);
+the refinement never ends above the energy it started from; the root-motion prior holds a
+part whose geometry cannot place it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ppf_tracker.lie import so3_exp
+from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, sigma_weights
+from ppf_tracker.support import support_points
+
+
+def _box_on_floor(rng: np.random.Generator, tilt: np.ndarray):
+    """A 20 cm box standing on a floor, seen from 1 m: (N, 3) points, is-floor flags, pose."""
+    box = rng.uniform(-0.1, 0.1, (1500, 3))
+    face = rng.integers(0, 3, len(box))
+    box[np.arange(len(box)), face] = np.sign(box[np.arange(len(box)), face]) * 0.1
+    floor = np.column_stack([rng.uniform(-0.4, 0.4, (500, 2)), np.full(500, -0.1)])
+    pose = np.eye(4)
+    pose[:3, :3] = so3_exp(tilt)
+    pose[:3, 3] = [0, 0, 1.0]
+    points = np.vstack([box, floor]) @ pose[:3, :3].T + pose[:3, 3]
+    return points, np.r_[np.zeros(len(box), bool), np.ones(len(floor), bool)], pose
+
+
+def test_the_floor_is_dropped_and_the_object_kept() -> None:
+    rng = np.random.default_rng(0)
+    points, is_floor, pose = _box_on_floor(rng, np.array([1.9, 0.2, 0.3]))
+    drop = support_points(points, pose[None], np.full((1, 3), 0.2))
+    assert drop[is_floor].mean() > 0.95
+    # the box's bottom face touches the floor; nothing else of the box goes
+    box_bottom = np.abs((points - pose[:3, 3]) @ pose[:3, 2] + 0.1) < 0.01
+    assert not drop[~is_floor & ~box_bottom].any()
+
+
+def test_no_support_when_the_plane_is_a_part_face_or_above_the_object() -> None:
+    rng = np.random.default_rng(1)
+    points, is_floor, pose = _box_on_floor(rng, np.array([1.9, 0.2, 0.3]))
+    box = points[~is_floor]
+    assert not support_points(box, pose[None], np.full((1, 3), 0.2)).any()
+    # a plane standing on its side (the box's up axis lies in it) is no support
+    sideways = pose.copy()
+    sideways[:3, :3] = pose[:3, :3] @ so3_exp(np.array([np.pi / 2, 0, 0]))
+    assert not support_points(points, sideways[None], np.full((1, 3), 0.2)).any()
+
+
+def _cylinder(rng: np.random.Generator) -> np.ndarray:
+    """Points on a cylinder about the part's z axis: its turn about z cannot be observed."""
+    phi = rng.uniform(0, 2 * np.pi, 800)
+    return np.column_stack([0.08 * np.cos(phi), 0.08 * np.sin(phi), rng.uniform(-0.1, 0.1, 800)])
+
+
+def test_refinement_never_ends_above_its_starting_energy() -> None:
+    rng = np.random.default_rng(2)
+    model = PartModel.from_points(rng.uniform(-0.1, 0.1, (300, 3)))
+    truth = np.eye(4)
+    truth[:3, 3] = [0, 0, 0.8]
+    observed = [model.points @ truth[:3, :3].T + truth[:3, 3]]
+    far = truth.copy()
+    far[:3, :3] = so3_exp(np.array([0, 0, 1.2]))  # a vote 70 degrees off
+    cfg = RefineConfig(iterations=6, vote_sigma_deg=0.5, vote_sigma_m=0.001, vote_cauchy=1e6)
+    none = RefineConfig(iterations=0, vote_sigma_deg=0.5, vote_sigma_m=0.001, vote_cauchy=1e6)
+    for start in (truth, far):
+        begin, e0 = refine_poses(far[None], [model], observed, [], none, start[None], True)
+        assert np.allclose(begin, start[None])
+        _, end_energy = refine_poses(far[None], [model], observed, [], cfg, start[None], True)
+        assert end_energy <= e0
+
+
+def test_the_motion_prior_holds_an_unobservable_turn() -> None:
+    rng = np.random.default_rng(3)
+    model = PartModel.from_points(_cylinder(rng))
+    previous = np.eye(4)
+    previous[:3, 3] = [0, 0, 1.0]
+    observed = [model.points + previous[:3, 3]]
+    vote = previous.copy()
+    vote[:3, :3] = so3_exp(np.array([0, 0, 0.07]))  # the vote turns it about its own axis
+    cfg = RefineConfig(iterations=6, vote_cauchy=1e6)
+    free = refine_poses(vote[None], [model], observed, [], cfg, previous[None])
+    held = refine_poses(
+        vote[None],
+        [model],
+        observed,
+        [],
+        cfg,
+        previous[None],
+        previous=previous[None],
+        motion_weights=sigma_weights(0.2, 0.002)[None],
+    )
+
+    def turn(p: np.ndarray) -> float:
+        return float(np.degrees(np.arccos(np.clip(p[0, 0, 0], -1, 1))))
+
+    assert turn(free) > 2.0 and turn(held) < 0.5 * turn(free)
