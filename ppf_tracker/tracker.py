@@ -121,7 +121,8 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # Chosen on validation videos (held-out train instances; for the robot, videos of another
     # store seed), mean rotation error over the categories (or the robot's links), stride 1:
     # - ReArt-Videos (20 videos): a tight kinematic sigma (4 mm) and no root-motion prior,
-    #   6.4 degrees against 7.3 with the defaults; dropping the support plane made it 9.0.
+    #   6.4 degrees against 7.3 with the defaults (stride 4: 8.2 against 8.0); dropping the
+    #   support plane made it 9.0.
     "reart_videos": {"refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None}},
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base

@@ -366,7 +366,7 @@ def train(
         int, typer.Option(help="Optimiser steps of the whole schedule (learning-rate decay).")
     ] = 3000,
     resume: Annotated[
-        bool, typer.Option("--resume", help="Train on from the checkpoint at --out.")
+        bool, typer.Option("--resume", help="Train on from the checkpoint at --out (if any).")
     ] = False,
     source: Annotated[
         str, typer.Option(help="stream (new frames drawn while training) or store.")
