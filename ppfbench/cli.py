@@ -34,10 +34,18 @@ def fail(message: str, code: int = 2) -> None:
 
 
 def _command_line() -> str:
-    """The command as the user typed it (program name without its directory)."""
+    """The command as the user typed it (program name without its directory), with absolute
+    paths inside the working directory made relative to it (the record is committed)."""
     import shlex
 
-    return shlex.join(["ppfbench", *sys.argv[1:]])
+    here = Path.cwd()
+
+    def relative(arg: str) -> str:
+        path = Path(arg)
+        inside = path.is_absolute() and path.is_relative_to(here)
+        return str(path.relative_to(here)) if inside else arg
+
+    return shlex.join(["ppfbench", *(relative(a) for a in sys.argv[1:])])
 
 
 def _absolute(where: str) -> str:
