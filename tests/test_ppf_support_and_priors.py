@@ -93,3 +93,14 @@ def test_the_motion_prior_holds_an_unobservable_turn() -> None:
         return float(np.degrees(np.arccos(np.clip(p[0, 0, 0], -1, 1))))
 
     assert turn(free) > 2.0 and turn(held) < 0.5 * turn(free)
+
+
+def test_dataset_settings_apply_on_top_of_a_variant() -> None:
+    from ppf_tracker.tracker import TrackerConfig
+
+    ablation = TrackerConfig().with_keyframes(mode="none")
+    robot = ablation.for_dataset("robotarm_videos")
+    assert robot.remove_support and robot.refine.root_motion_deg_per_s == 3.0
+    assert robot.keyframes.mode == "none"
+    assert ablation.for_dataset("pm_videos") == ablation
+    assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s is None
