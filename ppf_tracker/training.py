@@ -608,7 +608,8 @@ def train_category(
     optimiser's state beside it, so an interrupted run loses at most ``validate_every`` steps);
     ``manifest.json`` beside it gains the entry ``"<dataset>/<category>"`` with the command,
     data seed, revision, time, validation curve and targets; the curve is drawn to
-    ``<category>.curve.png``. With ``resume`` an existing checkpoint at ``out`` is trained on.
+    ``<category>.curve.png``. With ``resume`` an existing checkpoint at ``out`` is trained on
+    (``commands`` lists every run that made it, ``command`` the last).
     When ``out`` holds a checkpoint that is replaced (not resumed), its figures on the same
     validation frames are recorded as ``replaced_validation``.
     """
@@ -628,6 +629,9 @@ def train_category(
             raise TrainingError(f"{out} was trained on other parts; train it without --resume")
         if state_path(out).is_file():
             optimiser_state = torch.load(state_path(out), weights_only=True)
+    commands = list(previous.record.get("commands", [])) if resume and previous else []
+    if provenance and "command" in provenance:
+        commands.append(provenance["command"])
     replaced = None
     if not resume and previous is not None and previous.part_names == data.part_names:
         replaced = validate(previous, data.validation, np.random.default_rng(cfg.seed + 1))
@@ -659,11 +663,18 @@ def train_category(
             "curve_png": out.with_suffix(".curve.png").name,
             "final_loss": ckpt.record["loss_history"][-1] if ckpt.record["loss_history"] else None,
             **(provenance or {}),
+            "commands": commands,
         }
 
     def save(ckpt: Checkpoint, opt_state: dict | None) -> dict:
-        ckpt.record.update({"data_seed": store.attrs.get("seed"), "replaced_validation": replaced})
         ckpt.record.update(provenance or {})
+        ckpt.record.update(
+            {
+                "data_seed": store.attrs.get("seed"),
+                "replaced_validation": replaced,
+                "commands": commands,
+            }
+        )
         save_checkpoint(ckpt, out)
         if opt_state is not None:
             tmp = state_path(out).with_suffix(".tmp")

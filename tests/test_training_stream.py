@@ -77,15 +77,18 @@ def test_stream_training_resumes_with_its_curve(tiny_store, tmp_path) -> None:
     data = load_training_data(store, "laptop", TINY)
     assert data.stream is not None and not data.train and len(data.validation) == 2
     out = tmp_path / "pm_videos" / "laptop.pt"
-    entry = train_category(store, "laptop", out, TINY)
+    entry = train_category(store, "laptop", out, TINY, provenance={"command": "first"})
     assert entry["steps"] == 6 and [p["step"] for p in entry["curve"]] == [3, 6]
     assert entry["source"] == "stream" and entry["draws"] > 0
     assert set(entry["targets_met"]) == {"rotation_error_deg", "centre_error_m", "mask_accuracy"}
     assert out.with_suffix(".curve.png").stat().st_size > 1000 and state_path(out).is_file()
     longer = TrainConfig(**{**TINY.__dict__, "steps": 9})
-    again = train_category(store, "laptop", out, longer, resume=True)
+    again = train_category(
+        store, "laptop", out, longer, provenance={"command": "second"}, resume=True
+    )
     assert again["steps"] == 9 and [p["step"] for p in again["curve"]] == [3, 6, 9]
     assert again["draws"] > entry["draws"]
+    assert again["commands"] == ["first", "second"] and again["command"] == "second"
     manifest = json.loads((out.parent / "manifest.json").read_text())
     assert manifest["pm_videos/laptop"]["steps"] == 9
     # Replacing (not resuming) records the replaced checkpoint's figures on the same frames.
