@@ -1,11 +1,12 @@
 """``icp`` and ``icp-oracle-seg``: per-part ICP with open3d, warm-started from the last estimate.
 
 Each part's model is the frame-0 observation of that part, moved into the part frame by the
-(perturbed) initial pose; it is never updated, so the initial error stays (METHOD-NOTES.md: on
-easy data ICP's error is almost all the initial perturbation). At every frame the points are
-assigned to parts by the nearest posed model point (``icp``) or by the ground-truth labels
-(``icp-oracle-seg``, privileged), then each part's model is registered to its points. Extents
-stay at their initial values.
+(perturbed) initial pose; it is never updated, so the initial error stays (measured before the
+benchmark existed, on 20 synthetic two-box laptop videos: ICP's error was almost all the initial
+perturbation, about 2.2 deg / 1.7 cm, and its own drift 0.5 deg / 3 mm over 100 frames). At
+every frame the points are assigned to parts by the nearest posed model point (``icp``) or by
+the ground-truth labels (``icp-oracle-seg``, privileged), then each part's model is registered
+to its points. Extents stay at their initial values.
 
 The variant (point-to-point or point-to-plane) is a configuration; the default is the one that
 measured better on PM-Videos (see the README's baseline notes).
