@@ -1,9 +1,9 @@
 """The numbers the PPF-Tracker paper reports (its Tables 1-4), packaged with the leaderboards.
 
-``reported_tables.csv`` is a copy of ``paper/reported_tables.csv``: one row per table x category x
-method x variant x part, long format. Units: rotation error in degrees, translation error in
-metres, 3D IoU in percent, inference time in seconds per frame (NVIDIA RTX 4090, as the paper
-states). Missing values are empty. See paper/README.md for what each table holds.
+``reported_tables.csv`` holds the paper's result tables (docs/PAPER.md): one row per table x
+category x method x variant x part, long format. Units: rotation error in degrees, translation
+error in metres, 3D IoU in percent, inference time in seconds per frame (NVIDIA RTX 4090, as the
+paper states). Missing values are empty. See docs/PAPER.md for what each table holds.
 """
 
 from __future__ import annotations
@@ -27,11 +27,11 @@ ASSUMED_PART_ORDER: dict[str, str] = {
     "eyeglasses": "frame, left temple, right temple",
     "drawer": "body, then the drawers",
 }
-"""The part order assumed for the paper's rows (paper/README.md); the paper names no parts."""
+"""The part order assumed for the paper's rows (docs/PAPER.md); the paper names no parts."""
 
 PART_ORDER_ASSUMPTION = (
     "The paper does not name the parts behind its per-part values; their order is an assumption "
-    "(paper/README.md): laptop: base, lid; eyeglasses: frame, left temple, right temple; drawer: "
+    "(docs/PAPER.md): laptop: base, lid; eyeglasses: frame, left temple, right temple; drawer: "
     "body, then the drawers; every other category: the order of our measured parts."
 )
 

@@ -385,7 +385,7 @@ def table1(
     """
     notes = (
         "3D IoU here is the exact volume IoU of the posed oriented boxes; the authors' public "
-        "code compares box sizes only (paper/README.md), another reason the columns differ.",
+        "code compares box sizes only (docs/PAPER.md), another reason the columns differ.",
     )
     title = "Table 1 — PM-Videos: per-part pose tracking, reported (paper) and measured here"
     return _per_category_table("table1", title, dataset, summary, reported, TABLE1_METRICS, notes)
@@ -400,7 +400,7 @@ def table2(
     """Table 2: ablations of PPF-Tracker (kinematic constraints; keyframe selection).
 
     The paper does not name the category; its full-method row equals Table 1's dishwasher row,
-    so it is filed as dishwasher (paper/README.md). Measured rows come from the methods of
+    so it is filed as dishwasher (docs/PAPER.md). Measured rows come from the methods of
     :data:`ABLATIONS` that ``summary`` holds for ``dataset`` and ``category`` (any subset, none
     included); the paper's rows are shown regardless. Columns: per-part rotation error (deg)
     and translation error (m), then 5deg5cm accuracy (%), lost share, failed videos, time (ms).
@@ -432,7 +432,7 @@ def table2(
         rows += [r for r in measured if not r.privileged] + [r for r in measured if r.privileged]
     notes = [
         "The paper does not name the category of its ablation; its full-method row equals its "
-        f"Table 1 dishwasher row, so it is filed as {category} (paper/README.md).",
+        f"Table 1 dishwasher row, so it is filed as {category} (docs/PAPER.md).",
         "Our methods: ppf-tracker = kinematics on, dynamic keyframes; ppf-tracker/no-kin, "
         "ppf-tracker/kf-none, ppf-tracker/kf-fixed, ppf-tracker/kf-dynamic = the other settings "
         "(ppf-tracker stands for keyframe 'dynamic' when ppf-tracker/kf-dynamic is absent).",

@@ -9,7 +9,7 @@ Orientation: the up axis ``e1`` is voted on a Fibonacci spherical cap around the
 axis (each candidate scores ``sum_p w_p P_p(alpha = d_p . e1)``), coarse to fine; then the
 right axis ``e2`` on the circle perpendicular to ``e1``, with the ``beta`` distribution and the
 sign bit. Keeping the vote inside the window also resolves the symmetries of box-like parts
-(METHOD-NOTES.md).
+(measured in an early study: only the small window resolves a lid's 180-degree symmetry).
 
 All inputs are numpy: pair points ``(P, 3)`` metres, distributions ``(P, bins)`` summing to 1,
 pair weights ``(P,)``.
