@@ -15,14 +15,13 @@ measured better on PM-Videos (see the README's baseline notes).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Literal
 
 import numpy as np
 import open3d as o3d
 
-from baselines.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
-from baselines.registry import register
-from ppf_tracker.segmentation import assign_by_boxes, assign_by_models
+from geometry.boxes import assign_by_boxes, assign_by_models
+from trackers.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
 
 
 @dataclass(frozen=True)
@@ -52,14 +51,26 @@ def _cloud(points: np.ndarray) -> o3d.geometry.PointCloud:
     return pc
 
 
-class _PartIcp:
-    """Shared machinery; subclasses choose how points are assigned to parts."""
+class IcpTracker:
+    """Per-part ICP from the last estimate; points assigned to the nearest posed part model, or
+    (``oracle_segmentation``, privileged) by their ground-truth labels.
 
-    name: ClassVar[str]
-    uses: ClassVar[frozenset[str]] = frozenset()
+    Args:
+        variant: ``point_to_point`` or ``point_to_plane`` (the rest of :class:`IcpConfig` at
+            its defaults unless ``config`` is given).
+        oracle_segmentation: use the ground-truth part labels (declares ``part_labels``).
+        config: every ICP setting; its ``variant`` wins over ``variant``.
+    """
 
-    def __init__(self, config: IcpConfig | None = None) -> None:
-        self.config = config or IcpConfig()
+    def __init__(
+        self,
+        variant: Literal["point_to_point", "point_to_plane"] = "point_to_point",
+        oracle_segmentation: bool = False,
+        config: IcpConfig | None = None,
+    ) -> None:
+        self.config = config or IcpConfig(variant=variant)
+        self.oracle_segmentation = oracle_segmentation
+        self.uses: frozenset[str] = frozenset({"part_labels"} if oracle_segmentation else ())
         if self.config.variant == "point_to_point":
             self._estimation = o3d.pipelines.registration.TransformationEstimationPointToPoint()
         else:
@@ -68,11 +79,19 @@ class _PartIcp:
             max_iteration=self.config.max_iterations
         )
 
-    def _labels(self, obs: Observation) -> np.ndarray:
-        raise NotImplementedError
-
     def _initial_labels(self, init: InitInfo) -> np.ndarray:
-        raise NotImplementedError
+        if self.oracle_segmentation:
+            return self._labels(init.observation)
+        return assign_by_boxes(
+            init.observation.points.astype(np.float64), self._poses, self._extents
+        )
+
+    def _labels(self, obs: Observation) -> np.ndarray:
+        if not self.oracle_segmentation:
+            return assign_by_models(obs.points.astype(np.float64), self._models, self._poses)
+        if not isinstance(obs, LabelledObservation):
+            raise TypeError("icp-oracle-seg needs LabelledObservation (it declares part_labels)")
+        return obs.part_labels.astype(np.int64)
 
     def reset(self, init: InitInfo) -> None:
         self._poses = init.part_poses.astype(np.float64).copy()
@@ -115,44 +134,3 @@ class _PartIcp:
             if result.fitness > 0:
                 self._poses[k] = np.asarray(result.transformation)
         return PartEstimates(self._poses.copy(), self._extents.copy())
-
-
-@register("icp")
-class IcpTracker(_PartIcp):
-    """Per-part ICP; points assigned to the nearest posed part model (no ground truth)."""
-
-    name: ClassVar[str] = "icp"
-
-    def _initial_labels(self, init: InitInfo) -> np.ndarray:
-        return assign_by_boxes(
-            init.observation.points.astype(np.float64), self._poses, self._extents
-        )
-
-    def _labels(self, obs: Observation) -> np.ndarray:
-        return assign_by_models(obs.points.astype(np.float64), self._models, self._poses)
-
-
-@register("icp/point-to-plane")
-class IcpPointToPlaneTracker(IcpTracker):
-    """``icp`` with the point-to-plane objective (normals of the observed points)."""
-
-    name: ClassVar[str] = "icp/point-to-plane"
-
-    def __init__(self, config: IcpConfig | None = None) -> None:
-        super().__init__(config or IcpConfig(variant="point_to_plane"))
-
-
-@register("icp-oracle-seg")
-class IcpOracleSegTracker(_PartIcp):
-    """Per-part ICP with ground-truth part labels (privileged: its rows carry a dagger)."""
-
-    name: ClassVar[str] = "icp-oracle-seg"
-    uses: ClassVar[frozenset[str]] = frozenset({"part_labels"})
-
-    def _initial_labels(self, init: InitInfo) -> np.ndarray:
-        return self._labels(init.observation)
-
-    def _labels(self, obs: Observation) -> np.ndarray:
-        if not isinstance(obs, LabelledObservation):
-            raise TypeError("icp-oracle-seg needs LabelledObservation (it declares part_labels)")
-        return obs.part_labels.astype(np.int64)

@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
-
-from baselines.protocol import InitInfo, Observation, PartEstimates
-from baselines.registry import register
+from trackers.protocol import InitInfo, Observation, PartEstimates
 
 
-@register("static")
 class StaticTracker:
     """Returns the (perturbed) frame-0 poses and extents at every frame."""
 
-    name: ClassVar[str] = "static"
-    uses: ClassVar[frozenset[str]] = frozenset()
+    uses: frozenset[str] = frozenset()
 
     def reset(self, init: InitInfo) -> None:
         self._estimate = PartEstimates(init.part_poses.copy(), init.part_extents.copy())

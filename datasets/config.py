@@ -5,9 +5,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from datasets.camera import Intrinsics
 from datasets.sensor_noise import SensorNoiseConfig
 from datasets.trajectory import RobotMotionConfig, TrajectoryConfig
+from geometry.camera import Intrinsics
 
 PM_CATEGORIES = ("laptop", "eyeglasses", "dishwasher", "scissors", "drawer")
 REART_CATEGORIES = ("box", "stapler", "cutter", "scissors", "drawer")

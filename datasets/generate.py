@@ -19,14 +19,10 @@ from pathlib import Path
 import zarr
 
 from datasets.config import GeneratorConfig
-from datasets.config_io import to_dict, to_json
-from datasets.jobs import run_jobs
-from datasets.lock import LockedError, exclusive
 from datasets.objects import family, resolve_urdf
 from datasets.partnet_loader import PartNetError, load_partnet, load_urdf
 from datasets.partnet_writer import write_partnet_dir
 from datasets.splits import split_instances
-from datasets.storage import Location
 from datasets.store import (
     SCHEMA_VERSION,
     StoreError,
@@ -35,6 +31,10 @@ from datasets.store import (
     create_store,
 )
 from datasets.video import VideoJob, run_video_job
+from infra.config_io import to_dict, to_json
+from infra.jobs import run_jobs
+from infra.lock import LockedError, exclusive
+from infra.storage import Location
 
 
 class GenerationError(ValueError):

@@ -50,7 +50,7 @@ object with ``fx``, ``fy``, ``cx``, ``cy``; top-level ``fx``, ``fy``, ``cx``, ``
 sequence's then ROOT's ``camera_intrinsic.json`` (Open3D: ``width``, ``height`` and
 ``intrinsic_matrix``, 9 numbers column-major). They must not change within a sequence; a non-zero
 skew is refused. Pixel coordinates (intrinsics and polygons) follow OpenCV: the centre of pixel
-(column u, row v) is at (u, v). ppfbench puts it at (u + 0.5, v + 0.5) (datasets/camera.py), so
+(column u, row v) is at (u, v). ppfbench puts it at (u + 0.5, v + 0.5) (geometry/camera.py), so
 the stored ``cx``, ``cy`` are the given ones plus 0.5.
 
 Segmentation: one polygon ``[[x, y], ...]``, several ``[[[x, y], ...], ...]``, or COCO's flat
@@ -110,16 +110,16 @@ import numpy as np
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from datasets.camera import Intrinsics, backproject
 from datasets.part_frames import compute_part_frames
 from datasets.partnet_loader import ArticulatedObject, Joint, Part
 from datasets.render.base import MeshArrays
 from datasets.sampling import sample_object_points
 from datasets.splits import TEST_FRACTION, split_instances
 from datasets.store import DEPTH_UNIT_M, create_store, write_video
-from datasets.transforms import apply, from_urdf_origin, invert, make_pose, orthonormalise
 from datasets.video import video_rng
-from metrics.joint_errors import joint_state_from_poses
+from geometry.camera import Intrinsics, backproject
+from geometry.joints import joint_state_from_poses
+from geometry.rigid import apply, from_urdf_origin, invert, make_pose, orthonormalise
 
 DATASET = "reart_real"
 RENDERER = "real (imported)"

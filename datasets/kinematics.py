@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from datasets.partnet_loader import ArticulatedObject
-from datasets.transforms import make_pose, orthonormalise
+from geometry.rigid import make_pose, orthonormalise
 
 
 def kinematic_urdf(urdf_path: Path) -> str:

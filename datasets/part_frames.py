@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from datasets.partnet_loader import ArticulatedObject
-from datasets.transforms import apply, invert, make_pose
+from geometry.rigid import apply, invert, make_pose
 
 
 @dataclass(frozen=True, eq=False)

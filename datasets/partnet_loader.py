@@ -19,7 +19,8 @@ import numpy as np
 import trimesh
 
 from datasets.render.base import MeshArrays
-from datasets.transforms import apply, axis_motion, from_urdf_origin, make_pose
+from geometry.joints import joint_motion
+from geometry.rigid import apply, from_urdf_origin, make_pose
 
 MOVING_TYPES = ("revolute", "prismatic")
 
@@ -278,9 +279,10 @@ def load_urdf(
                 motion = make_pose()
                 if jtype != "fixed":
                     merged[el.get("name")] = _rest_of(el, urdf_path)
-                    motion = axis_motion(
+                    motion = joint_motion(
                         "revolute" if jtype == "continuous" else jtype,
                         _axis_of(el, urdf_path),
+                        np.zeros(3),
                         merged[el.get("name")],
                     )
                 root_from_link[child] = root_from_link[link] @ _origin(el.find("origin")) @ motion

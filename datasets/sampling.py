@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from datasets.camera import Intrinsics, backproject
+from geometry.camera import Intrinsics, backproject
 
 NOT_OBJECT = 255
 """Label of a cropped point that is not on the object (support, clutter)."""

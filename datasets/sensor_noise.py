@@ -45,8 +45,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.special import ndtri
 
-from datasets.camera import Intrinsics
 from datasets.render.base import BACKGROUND
+from geometry.camera import Intrinsics
 
 EFFECTS = (
     "grazing",

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import zarr
 
-from datasets.storage import Location
+from infra.storage import Location
 
 SCHEMA_VERSION = 2
 """2: every video carries a completion mark (VIDEO_COMPLETE); 1 had none."""

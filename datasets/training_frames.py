@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from datasets.config import GeneratorConfig
-from datasets.config_io import from_dict, to_json
 from datasets.kinematics import SapienKinematics
 from datasets.objects import family, resolve_urdf
 from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
 from datasets.partnet_writer import write_partnet_dir
 from datasets.video import ObjectNotVisible, VideoJob, draw_video
+from infra.config_io import from_dict, to_json
 
 
 class FrameSourceError(ValueError):

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from datasets.camera import look_at
-from datasets.transforms import make_pose
+from geometry.camera import look_at
+from geometry.rigid import make_pose
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,6 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from datasets.config import GeneratorConfig
-from datasets.config_io import from_dict
 from datasets.distractors import make_distractors
 from datasets.kinematics import SapienKinematics
 from datasets.part_frames import compute_part_frames
@@ -20,7 +19,6 @@ from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
 from datasets.render.raycast import RaycastRenderer, SupportRect
 from datasets.sampling import sample_object_points
 from datasets.sensor_noise import apply_sensor_noise
-from datasets.storage import Location
 from datasets.store import DEPTH_UNIT_M, write_video
 from datasets.trajectory import (
     camera_trajectory,
@@ -30,7 +28,9 @@ from datasets.trajectory import (
     robot_trajectory,
     tripod_camera_trajectory,
 )
-from datasets.transforms import invert
+from geometry.rigid import invert
+from infra.config_io import from_dict
+from infra.storage import Location
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from datasets.storage import Location
+from harness.results_io import read_csv, read_json, read_parquet
+from infra.storage import Location
 from leaderboards.plots import write_plots
 from leaderboards.reported import load_reported
-from leaderboards.results_io import read_csv, read_json, read_parquet
 from leaderboards.tables import LeaderboardTable, build_tables, run_dataset, write_table
 
 

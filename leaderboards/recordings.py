@@ -34,9 +34,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
-from datasets.storage import Location
 from datasets.store import Store, StoreError, open_store
-from leaderboards.results_io import method_slug, read_json, read_npz, read_parquet
+from harness.results_io import method_slug, read_json, read_npz, read_parquet
+from infra.storage import Location
 
 APP_ID = "ppfbench"
 TIMELINE = "frame"

@@ -25,8 +25,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from harness.results_io import write_csv
 from leaderboards.reported import PAPER_GPU, PART_ORDER_ASSUMPTION
-from leaderboards.results_io import write_csv
+from trackers.methods import methods_for_setting
 
 DASH = "–"
 DAGGER = "†"
@@ -87,26 +88,25 @@ class Ablation:
         study: "Kinematic constraints" or "Keyframe selection".
         setting: the paper's row, e.g. "off", "dynamic".
         variant: its ``variant`` in reported_tables.csv.
-        methods: our method names for it, the first present is used.
     """
 
     study: str
     setting: str
     variant: str
-    methods: tuple[str, ...]
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """Our method names that measure it (the methods table's ``table2``); the first present
+        in a results folder is used."""
+        return methods_for_setting(self.study, self.setting)
 
 
 ABLATIONS: tuple[Ablation, ...] = (
-    Ablation("Kinematic constraints", "off", "kinematics_off", ("ppf-tracker/no-kin",)),
-    Ablation("Kinematic constraints", "on", "kinematics_on", ("ppf-tracker",)),
-    Ablation("Keyframe selection", "none", "keyframe_none", ("ppf-tracker/kf-none",)),
-    Ablation("Keyframe selection", "fixed", "keyframe_fixed", ("ppf-tracker/kf-fixed",)),
-    Ablation(
-        "Keyframe selection",
-        "dynamic",
-        "keyframe_dynamic",
-        ("ppf-tracker/kf-dynamic", "ppf-tracker"),
-    ),
+    Ablation("Kinematic constraints", "off", "kinematics_off"),
+    Ablation("Kinematic constraints", "on", "kinematics_on"),
+    Ablation("Keyframe selection", "none", "keyframe_none"),
+    Ablation("Keyframe selection", "fixed", "keyframe_fixed"),
+    Ablation("Keyframe selection", "dynamic", "keyframe_dynamic"),
 )
 """Table 2's settings; ``ppf-tracker`` is the full method (kinematics on, dynamic keyframes)."""
 

@@ -1,6 +1,6 @@
 """metrics: pure functions that score tracked part poses (PROTOCOL.md "Scoring").
 
-Imports nothing else of ours; numpy and scipy only.
+Imports nothing of ours but `geometry`; numpy and scipy underneath.
 """
 
 from metrics.accuracy import (
@@ -17,7 +17,7 @@ from metrics.drift import (
     last_frame_error,
     lost_frame,
 )
-from metrics.joint_errors import joint_motion, joint_state_error, joint_state_from_poses
+from metrics.joint_errors import joint_state_error
 from metrics.pose_errors import pose_errors, rotation_error_deg, translation_error_m
 from metrics.timing import timing_summary
 
@@ -30,9 +30,7 @@ __all__ = [
     "accuracy_at_thresholds",
     "accuracy_curve",
     "drift_slope_per_100",
-    "joint_motion",
     "joint_state_error",
-    "joint_state_from_poses",
     "last_frame_error",
     "lost_frame",
     "obb_iou",

@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from ppf_tracker.lie import inverse, transform
+from geometry.rigid import apply, invert
 
 AXIS_SPAN_M = 0.1
 """Distance between the two axis points of a revolute constraint, and the arm of the prismatic
@@ -64,23 +64,21 @@ def joint_constraints(joints: list[Joint], poses: np.ndarray) -> list[JointConst
     for j in joints:
         d = np.asarray(j.axis_direction, np.float64)
         d = d / np.linalg.norm(d)
-        child_from_parent = inverse(poses[j.child]) @ poses[j.parent]
+        child_from_parent = invert(poses[j.child]) @ poses[j.parent]
         if j.type == "revolute":
             parent_pts = np.stack([j.axis_point, j.axis_point + AXIS_SPAN_M * d]).astype(float)
-            out.append(
-                JointConstraint(j, parent_pts, transform(child_from_parent, parent_pts), None)
-            )
+            out.append(JointConstraint(j, parent_pts, apply(child_from_parent, parent_pts), None))
         else:
             child_pts = np.vstack([np.zeros(3), AXIS_SPAN_M * np.eye(3)])
-            parent_pts = transform(inverse(child_from_parent), child_pts)
+            parent_pts = apply(invert(child_from_parent), child_pts)
             out.append(JointConstraint(j, parent_pts, child_pts, d))
     return out
 
 
 def constraint_residuals(c: JointConstraint, poses: np.ndarray) -> np.ndarray:
     """(M, 3) metres: child-mapped minus parent-mapped points (slide direction removed)."""
-    a = transform(poses[c.joint.parent], c.parent_points)
-    b = transform(poses[c.joint.child], c.child_points)
+    a = apply(poses[c.joint.parent], c.parent_points)
+    b = apply(poses[c.joint.child], c.child_points)
     r = b - a
     if c.slide_direction is not None:
         s = poses[c.joint.parent, :3, :3] @ c.slide_direction

@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from geometry.rigid import apply, invert
 from ppf_tracker.kinematics import JointConstraint, constraint_residuals
-from ppf_tracker.lie import inverse, se3_exp, se3_log, skew, transform
+from ppf_tracker.lie import se3_exp, se3_log, skew
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ def _about(pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _vote_offset(pose: np.ndarray, vote: np.ndarray) -> np.ndarray:
     """se(3) offset of a pose from its vote, about the pose's own origin (the part centre)."""
     to, back = _about(pose[:3, 3])
-    return se3_log(back @ pose @ inverse(vote) @ to)
+    return se3_log(back @ pose @ invert(vote) @ to)
 
 
 def geometric_residuals(
@@ -165,7 +166,7 @@ def geometric_residuals(
     """
     if model.tree is None or len(observed) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    posed = transform(pose, model.points)
+    posed = apply(pose, model.points)
     tree = cKDTree(observed) if tree is None else tree
     dist, idx = tree.query(posed, distance_upper_bound=max_corr)
     keep = np.isfinite(dist)
@@ -305,8 +306,8 @@ def _add_constraint(
     """Accumulate one joint's Gauss-Newton terms (the slide projection is held fixed)."""
     a, b = c.joint.parent, c.joint.child
     r = constraint_residuals(c, poses)
-    ja = -_point_jacobian(transform(poses[a], c.parent_points), poses[a, :3, 3])
-    jb = _point_jacobian(transform(poses[b], c.child_points), poses[b, :3, 3])
+    ja = -_point_jacobian(apply(poses[a], c.parent_points), poses[a, :3, 3])
+    jb = _point_jacobian(apply(poses[b], c.child_points), poses[b, :3, 3])
     if c.slide_direction is not None:
         s = poses[a, :3, :3] @ c.slide_direction
         proj = np.eye(3) - np.outer(s, s)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from ppf_tracker.segmentation import box_distance
+from geometry.boxes import box_distance
 
 
 def support_points(

@@ -34,12 +34,14 @@ import open3d as o3d
 import torch
 from scipy.spatial import cKDTree
 
+from geometry.boxes import box_distance
+from geometry.rigid import apply, invert
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
-from ppf_tracker.lie import inverse, rotation_angle_deg, transform
+from ppf_tracker.lie import rotation_angle_deg
 from ppf_tracker.refine import (
     PartModel,
     RefineConfig,
@@ -48,7 +50,7 @@ from ppf_tracker.refine import (
     sigma_weights,
     thin_model,
 )
-from ppf_tracker.segmentation import assign_points, box_distance
+from ppf_tracker.segmentation import assign_points
 from ppf_tracker.support import support_points
 from ppf_tracker.voting import VoteConfig, vote_pose
 
@@ -155,7 +157,7 @@ class PPFTracker:
         out = np.full((len(points), self._n_parts), np.inf)
         for k, model in enumerate(self._models):
             if model.tree is not None:
-                out[:, k], _ = model.tree.query(transform(inverse(self._poses[k]), points))
+                out[:, k], _ = model.tree.query(apply(invert(self._poses[k]), points))
         return out
 
     # -- Tracker API -----------------------------------------------------------------------
@@ -212,7 +214,7 @@ class PPFTracker:
         (at most ``model_points``), with the open3d cloud ICP aligns (built once per model)."""
         if len(observed) > self.cfg.model_points:
             observed = observed[self._rng.choice(len(observed), self.cfg.model_points, False)]
-        self._models[k] = PartModel.from_points(transform(inverse(self._poses[k]), observed))
+        self._models[k] = PartModel.from_points(apply(invert(self._poses[k]), observed))
         self._thin_model(k)
 
     def _thin_model(self, k: int) -> None:
@@ -352,10 +354,10 @@ class PPFTracker:
         ``index`` (P_k, 2): part k's pairs; ``sel`` selects their rows of ``dist``.
         """
         key = self._keyframes[k]
-        to_canonical = inverse(key)
+        to_canonical = invert(key)
         increment = vote_pose(
-            transform(to_canonical, points[index[:, 0]]),
-            transform(to_canonical, points[index[:, 1]]),
+            apply(to_canonical, points[index[:, 0]]),
+            apply(to_canonical, points[index[:, 1]]),
             {name: p[sel] for name, p in dist.probs.items()},
             dist.sign[sel],
             dist.weights[sel],
@@ -370,7 +372,7 @@ class PPFTracker:
         for k in range(self._n_parts):
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
-            local = transform(inverse(self._poses[k]), observed[k])  # in the part frame
+            local = apply(invert(self._poses[k]), observed[k])  # in the part frame
             model = self._models[k]
             energy = (
                 keyframe_energy(model.points, local, model.tree)

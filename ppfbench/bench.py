@@ -30,18 +30,12 @@ import numpy as np
 
 from datasets.config import DATASETS, SplitPlan, profile_config
 from datasets.generate import generate
-from leaderboards.machine import describe_machine, machine_line
+from infra.executors import local_executor
+from infra.machine import describe_machine, machine_line
 from metrics.bench import bench_metrics
-from ppfbench.executors import local_executor
+from trackers.methods import methods_in
 
-TRACKERS = (
-    "static",
-    "icp",
-    "icp/point-to-plane",
-    "icp-oracle-seg",
-    "ppf-tracker",
-    "ppf-tracker/kf-none",
-)
+TRACKERS = methods_in("bench")
 
 SPEED_TARGETS_MS = {"eyeglasses": 120.0, "drawer": 160.0}
 """PPF-Tracker's per-frame targets (median); every other PM category: 70 ms (the paper's RTX 4090
@@ -114,10 +108,10 @@ def _track_one(args: tuple[str, str, str]) -> dict:
     """In a fresh process: one method on every test video of a store; times and peak memory."""
     import resource
 
-    from baselines.registry import make_tracker
     from datasets.store import open_store
-    from leaderboards.episode import run_episode
+    from harness.episode import run_episode
     from metrics import timing_summary
+    from trackers.methods import make_tracker
 
     store_path, method, _ = args
     store = open_store(store_path)
@@ -178,8 +172,8 @@ def speed_ratios(rows: list[dict], method: str = "ppf-tracker", base: str = "icp
 def bench_executors(frames: int) -> list[dict]:
     """Generation and evaluation throughput of the local pool (1 and 2 workers) and of a local
     Ray cluster with 2 CPUs, on the same jobs: one test video per PM-Videos category."""
-    from leaderboards.runner import EvalConfig, evaluate
-    from ppfbench.executors import make_executor
+    from harness.runner import EvalConfig, evaluate
+    from infra.executors import make_executor
 
     cfg = profile_config("quick", train=SplitPlan(0, 1, frames), test=SplitPlan(2, 1, frames))
     n_frames = len(cfg.categories) * 2 * frames

@@ -55,7 +55,7 @@ def _absolute(where: str) -> str:
 
 def _start_executor(kind: str, workers: int, address: str | None):
     """The executor of ``--executor``/``--workers``/``--address``, or exit with a sentence."""
-    from ppfbench.executors import make_executor
+    from infra.executors import make_executor
 
     try:
         return make_executor(kind, workers, address)
@@ -289,7 +289,7 @@ def info(store: Annotated[str, typer.Argument(help="The store (path or URL).")])
 @app.command()
 def bench(
     out: Annotated[Path, typer.Option(help="Where to write the JSON figures.")] = Path(
-        "leaderboards/bench"
+        "reports/bench"
     ),
     frames: Annotated[int, typer.Option(help="Frames per benchmark video (paper: 100).")] = 100,
     workers: Annotated[int, typer.Option(help="Worker processes for the throughput run.")] = 2,
@@ -298,6 +298,20 @@ def bench(
     from ppfbench.bench import run_bench
 
     run_bench(out, frames=frames, workers=workers)
+
+
+@app.command()
+def methods() -> None:
+    """List every method by name (ours and installed plugins) with what it is; a dagger marks a
+    method given privileged inputs."""
+    from trackers.methods import available, make_tracker, method_spec
+
+    for name in available():
+        spec = method_spec(name)
+        uses = sorted(getattr(make_tracker(name), "uses", ()))
+        mark = f"† uses {', '.join(uses)}; " if uses else ""
+        same = f" (the same configuration as {spec.same_as})" if spec.same_as else ""
+        typer.echo(f"{name:<22} {mark}{spec.description}{same}")
 
 
 @app.command()
@@ -311,16 +325,27 @@ def evaluate(
     executor_kind: _Executor = "local",
     address: _Address = None,
     overwrite: Annotated[bool, typer.Option(help="Replace an existing results folder.")] = False,
+    checkpoints: Annotated[
+        str | None,
+        typer.Option(help="PPF-Tracker's checkpoint folder (DATASET/CATEGORY.pt; default: ours)."),
+    ] = None,
 ) -> None:
     """Run trackers over every video of a split and score them (docs/RESULTS.md)."""
-    from leaderboards.runner import EvalConfig, EvaluationError, check_request
-    from leaderboards.runner import evaluate as run_evaluation
+    from harness.runner import EvalConfig, EvaluationError, check_request
+    from harness.runner import evaluate as run_evaluation
+    from trackers.methods import UnknownMethodError, option_for
 
+    names = tuple(m.strip() for m in methods.split(",") if m.strip())
+    try:
+        options = option_for(names, "checkpoints", _absolute(checkpoints)) if checkpoints else {}
+    except UnknownMethodError as exc:
+        fail(str(exc))
     cfg = EvalConfig(
         store=_absolute(data),
-        methods=tuple(m.strip() for m in methods.split(",") if m.strip()),
+        methods=names,
         split=split,
         frame_stride=frame_stride,
+        method_options=options,
     )
     executor = None
     try:
@@ -396,8 +421,8 @@ def train(
     """Train PPF-Tracker's network for one category on a store's train split; the checkpoint,
     its validation curve (PNG) and its manifest entry are saved at every validation point."""
     from datasets.store import StoreError, open_store
-    from leaderboards.machine import machine_line
-    from leaderboards.provenance import git_revision
+    from infra.machine import machine_line
+    from infra.provenance import git_revision
     from ppf_tracker.checkpoint import default_path
     from ppf_tracker.training import TrainConfig, TrainingError, train_category
 
@@ -510,15 +535,11 @@ def reproduce(
 ) -> None:
     """The main job: generate the three datasets, make sure PPF-Tracker has its checkpoints,
     evaluate every method, write the leaderboards and rerun recordings."""
-    import os
-
-    from baselines.ppf import CHECKPOINTS_ENV
     from datasets.generate import GenerationError
     from datasets.store import StoreError
-    from leaderboards.runner import EvaluationError
+    from harness.runner import EvaluationError
     from ppf_tracker.checkpoint import CheckpointError
     from ppf_tracker.training import TrainingError
-    from ppfbench.reproduce import checkpoint_folder
     from ppfbench.reproduce import reproduce as run_reproduce
 
     executor = None
@@ -526,14 +547,11 @@ def reproduce(
         from datasets.config import profile_config
 
         profile_config(profile)
-        # before any worker starts: the workers read the checkpoint folder from the environment
-        if not os.environ.get(CHECKPOINTS_ENV):
-            os.environ[CHECKPOINTS_ENV] = str(checkpoint_folder(profile, data, retrain))
         executor = _start_executor(executor_kind, workers, address)
         run_reproduce(
             profile,
             data,
-            out or Path("leaderboards") / profile,
+            out or Path("reports") / profile,
             executor,
             workers,
             progress=_progress,

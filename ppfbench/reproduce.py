@@ -5,38 +5,30 @@ Stages:
 2. PPF-Tracker checkpoints: the committed ones (``ppf_tracker/checkpoints``); a missing one, or
    every one with ``--retrain``, is trained on the store's train split into
    ``DATA/PROFILE/checkpoints``;
-3. evaluate every method (:data:`METHODS`) on every test split;
+3. evaluate every method of the methods table's ``reproduce`` group on every test split;
 4. write the leaderboards (Tables 1-4 layouts, the ablation table, plots);
 5. record the 3 worst videos per dataset for the rerun viewer.
 """
 
 from __future__ import annotations
 
-import os
 import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-from baselines.ppf import CHECKPOINTS_ENV
 from datasets.config import profile_config
 from datasets.generate import generate
 from datasets.store import open_store
 from datasets.store_info import summarise
+from harness.runner import EvalConfig, evaluate
 from leaderboards.build import write_leaderboards
 from leaderboards.recordings import inspect
-from leaderboards.runner import EvalConfig, evaluate
 from ppf_tracker.checkpoint import CHECKPOINT_DIR
+from trackers.methods import methods_in, option_for
 
 DATASETS = ("pm_videos", "reart_videos", "robotarm_videos")
-PPF_METHODS = (
-    "ppf-tracker",
-    "ppf-tracker/kf-none",
-    "ppf-tracker/kf-fixed",
-    "ppf-tracker/kf-dynamic",
-    "ppf-tracker/no-kin",
-)
-METHODS = (*PPF_METHODS, "icp", "icp-oracle-seg", "static")
+METHODS = methods_in("reproduce")
 
 
 def _categories(profile: str, dataset: str) -> tuple[str, ...]:
@@ -45,10 +37,7 @@ def _categories(profile: str, dataset: str) -> tuple[str, ...]:
 
 def checkpoint_folder(profile: str, data: Path, retrain: bool) -> Path:
     """Where the evaluation reads checkpoints: the committed folder when it has every category
-    of the profile and ``retrain`` is off, else ``DATA/PROFILE/checkpoints``.
-
-    Call before any worker process starts: the choice reaches them through the environment.
-    """
+    of the profile and ``retrain`` is off, else ``DATA/PROFILE/checkpoints``."""
     complete = all(
         (CHECKPOINT_DIR / ds / f"{c}.pt").is_file()
         for ds in DATASETS
@@ -94,14 +83,19 @@ def reproduce(
         )
         echo(summarise(open_store(store)))
 
-    folder = Path(os.environ.get(CHECKPOINTS_ENV) or checkpoint_folder(profile, data, retrain))
+    folder = checkpoint_folder(profile, data, retrain)
     stage(2, f"PPF-Tracker checkpoints <- {folder}")
     _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
 
+    options = {} if folder == CHECKPOINT_DIR else option_for(METHODS, "checkpoints", str(folder))
     for ds in DATASETS:
         stage(3, f"evaluate {len(METHODS)} methods on the {ds} test split -> {results[ds]}")
         evaluate(
-            EvalConfig(store=str(stores[ds].resolve()), methods=METHODS),
+            EvalConfig(
+                store=str(stores[ds].resolve()),
+                methods=METHODS,
+                method_options=options,
+            ),
             results[ds],
             overwrite=overwrite,
             executor=executor,

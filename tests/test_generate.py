@@ -13,7 +13,7 @@ import zarr
 from datasets.config import SplitPlan, profile_config
 from datasets.generate import GenerationError, generate
 from datasets.store import StoreError, open_store
-from datasets.transforms import invert
+from geometry.rigid import invert
 
 
 def _tree_digest(path: Path, sub: str = "videos") -> dict[str, str]:

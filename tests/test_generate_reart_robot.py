@@ -61,7 +61,7 @@ def test_reart_generation_is_deterministic(reart_store, tmp_path):
 def test_reart_points_of_a_part_lie_in_its_box_up_to_sensor_noise(reart_store):
     out, _ = reart_store
     store = open_store(out)
-    from datasets.transforms import invert
+    from geometry.rigid import invert
 
     for info in store.videos():
         gt = store.ground_truth(info.video_id)

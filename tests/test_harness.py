@@ -10,17 +10,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from baselines.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
-from baselines.registry import make_tracker, register
 from datasets.store import open_store
-from leaderboards.episode import initial_state, run_episode
-from leaderboards.runner import EvalConfig, EvaluationError, evaluate
+from harness.episode import initial_state, run_episode
+from harness.runner import EvalConfig, EvaluationError, evaluate
 from metrics import rotation_error_deg
+from trackers.methods import MethodSpec, add_method, make_tracker
+from trackers.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
 
 SEEN: dict[str, list] = {}
 
 
-@register("test-spy")
 class SpyTracker:
     """Records the types of what it is given; answers like static."""
 
@@ -36,13 +35,11 @@ class SpyTracker:
         return self._est
 
 
-@register("test-spy-labels")
 class LabelSpyTracker(SpyTracker):
     name: ClassVar[str] = "test-spy-labels"
     uses: ClassVar[frozenset[str]] = frozenset({"part_labels"})
 
 
-@register("test-cheater")
 class CheatingTracker(SpyTracker):
     """Tries to read ground truth that an honest tracker does not get."""
 
@@ -53,7 +50,6 @@ class CheatingTracker(SpyTracker):
         return PartEstimates(self._est.poses, self._est.extents + labels.mean())
 
 
-@register("test-raiser")
 class RaisingTracker(SpyTracker):
     name: ClassVar[str] = "test-raiser"
 
@@ -63,7 +59,6 @@ class RaisingTracker(SpyTracker):
         return self._est
 
 
-@register("test-nan")
 class NanTracker(SpyTracker):
     name: ClassVar[str] = "test-nan"
 
@@ -73,7 +68,6 @@ class NanTracker(SpyTracker):
         return PartEstimates(poses, self._est.extents)
 
 
-@register("test-skewed")
 class SkewedTracker(SpyTracker):
     name: ClassVar[str] = "test-skewed"
 
@@ -81,6 +75,14 @@ class SkewedTracker(SpyTracker):
         poses = self._est.poses.copy()
         poses[0, :3, :3] *= 1.001
         return PartEstimates(poses, self._est.extents)
+
+
+add_method(MethodSpec("test-spy", SpyTracker, "test tracker"))
+add_method(MethodSpec("test-spy-labels", LabelSpyTracker, "test tracker"))
+add_method(MethodSpec("test-cheater", CheatingTracker, "test tracker"))
+add_method(MethodSpec("test-raiser", RaisingTracker, "test tracker"))
+add_method(MethodSpec("test-nan", NanTracker, "test tracker"))
+add_method(MethodSpec("test-skewed", SkewedTracker, "test tracker"))
 
 
 def _all_arrays(value, seen=None):
@@ -166,7 +168,7 @@ def test_the_initial_state_is_seeded_by_store_and_video(tiny_store):
 
 
 def test_perturbation_magnitudes_follow_the_protocol():
-    from leaderboards.perturbation import perturb_initial_state
+    from harness.perturbation import perturb_initial_state
 
     rng = np.random.default_rng(0)
     poses = np.tile(np.eye(4), (2000, 1, 1))

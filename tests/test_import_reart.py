@@ -18,7 +18,8 @@ from scipy.spatial.transform import Rotation
 
 from datasets.import_reart import ReartImportError, _fill_polygon, import_reart
 from datasets.store import open_store
-from datasets.transforms import apply, axis_motion, from_urdf_origin, invert, make_pose
+from geometry.joints import joint_motion
+from geometry.rigid import apply, from_urdf_origin, invert, make_pose
 
 W, H = 160, 120
 FX = FY = 150.0
@@ -80,7 +81,10 @@ def _truth(seq: str) -> dict:
     axis_j = np.array(axis if axis is not None else [1.0, 0.0, 0.0])
     q = np.radians(angles)
     base = [_camera_from_base(t, seq) for t in range(len(q))]
-    lid = [b @ origin @ axis_motion("revolute", axis_j, qt) for b, qt in zip(base, q, strict=True)]
+    lid = [
+        b @ origin @ joint_motion("revolute", axis_j, np.zeros(3), qt)
+        for b, qt in zip(base, q, strict=True)
+    ]
     lid_corners = _lid_corners_hinge() @ origin[:3, :3]  # R^T applied: corners in the lid frame
     return {"q": q, "base": base, "lid": lid, "lid_corners": lid_corners}
 
@@ -279,7 +283,11 @@ def test_prismatic_joint_fixed_link_and_intrinsics_file(tmp_path):
     )
     for t, d in enumerate(slide):
         base = _camera_from_base(t, "seq_a")
-        lid = base @ from_urdf_origin(HINGE, [0, 0, 0]) @ axis_motion("prismatic", [1, 0, 0], d)
+        lid = (
+            base
+            @ from_urdf_origin(HINGE, [0, 0, 0])
+            @ joint_motion("prismatic", [1, 0, 0], np.zeros(3), d)
+        )
         knob = lid @ knob_origin
         depth = _render([(base, _base_corners()), (lid, _lid_corners_hinge())])
         Image.fromarray(np.round(depth * 1000).astype(np.uint16)).save(

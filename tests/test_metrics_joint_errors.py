@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from metrics import joint_motion, joint_state_error, joint_state_from_poses
+from geometry.joints import joint_motion, joint_state_from_poses
+from metrics import joint_state_error
 from tests.geometry import axis_angle as _axis_angle
 from tests.geometry import pose as _pose
 

@@ -9,7 +9,7 @@ import trimesh
 from datasets.partnet_loader import PartNetError, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import make_object
-from datasets.transforms import from_urdf_origin
+from geometry.rigid import from_urdf_origin
 from tests.urdf_fixtures import write_chain_model
 
 

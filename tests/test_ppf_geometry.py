@@ -6,8 +6,9 @@ import numpy as np
 import torch
 from scipy.spatial.transform import Rotation
 
+from geometry.rigid import apply, invert
 from ppf_tracker.features import estimate_normals, pair_weights, point_pair_features
-from ppf_tracker.lie import inverse, se3_exp, se3_log, so3_exp, so3_log, transform
+from ppf_tracker.lie import se3_exp, se3_log, so3_exp, so3_log
 
 
 def _random_pose(rng: np.random.Generator) -> np.ndarray:
@@ -34,7 +35,7 @@ def test_se3_log_inverts_exp_and_composition_is_the_matrix_product() -> None:
         xi[:3] *= 2.5 / max(np.linalg.norm(xi[:3]), 2.5)  # angle below pi
         np.testing.assert_allclose(se3_log(se3_exp(xi)), xi, atol=1e-8)
     a, b = _random_pose(rng), _random_pose(rng)
-    np.testing.assert_allclose(inverse(a) @ a, np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(invert(a) @ a, np.eye(4), atol=1e-12)
     ra, rb = Rotation.from_matrix(a[:3, :3]), Rotation.from_matrix(b[:3, :3])
     np.testing.assert_allclose((a @ b)[:3, :3], (ra * rb).as_matrix(), atol=1e-12)
     # The paper's additive composition is exact only for commuting increments:
@@ -53,7 +54,7 @@ def test_ppf_is_unchanged_by_a_rigid_motion() -> None:
     pts = pts + [0, 0, 0.7]
     normals = estimate_normals(pts)
     motion = _random_pose(rng)
-    moved = transform(motion, pts)
+    moved = apply(motion, pts)
     moved_normals = normals @ motion[:3, :3].T  # rotated, not re-estimated
     i, j = rng.integers(0, len(pts), 300), rng.integers(0, len(pts), 300)
     keep = i != j

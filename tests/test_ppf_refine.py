@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from geometry.rigid import apply
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
-from ppf_tracker.lie import se3_exp, so3_exp, so3_log, transform
+from ppf_tracker.lie import se3_exp, so3_exp, so3_log
 from ppf_tracker.refine import (
     PartModel,
     RefineConfig,
@@ -65,9 +66,7 @@ def test_refinement_lowers_the_energy_and_pulls_joint_points_together() -> None:
     models, truth, joint = _laptop(1.0)
     constraints = joint_constraints([joint], truth)
     rng = np.random.default_rng(3)
-    observed = [
-        transform(truth[k], m) + rng.normal(0, 0.001, m.shape) for k, m in enumerate(models)
-    ]
+    observed = [apply(truth[k], m) + rng.normal(0, 0.001, m.shape) for k, m in enumerate(models)]
     part_models = [PartModel.from_points(m) for m in models]
     votes = _perturbed(truth, rng)
     # nearest-neighbour correspondences converge slowly: the tracker starts the refinement from

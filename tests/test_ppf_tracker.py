@@ -22,6 +22,7 @@ from ppf_tracker.training import (
     make_batch,
     train,
 )
+from trackers.methods import methods_in, option_for
 
 SMALL = TrainConfig(
     steps=40,
@@ -33,13 +34,7 @@ SMALL = TrainConfig(
     source="store",
     warmup_steps=5,
 )
-PPF_METHODS = (
-    "ppf-tracker",
-    "ppf-tracker/kf-none",
-    "ppf-tracker/kf-fixed",
-    "ppf-tracker/kf-dynamic",
-    "ppf-tracker/no-kin",
-)
+PPF_METHODS = tuple(m for m in methods_in("reproduce") if m.startswith("ppf-tracker"))
 
 
 @pytest.fixture(scope="module")
@@ -105,11 +100,16 @@ def test_train_command_writes_checkpoint_and_manifest(tiny_store, tmp_path) -> N
     assert bad.exit_code == 2 and "no videos of 'toaster'" in bad.output
 
 
-def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path, monkeypatch):
-    from leaderboards.runner import EvalConfig, evaluate
+def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path):
+    from harness.runner import EvalConfig, evaluate
 
-    monkeypatch.setenv("PPFBENCH_CHECKPOINTS", str(checkpoints))
-    cfg = EvalConfig(store=str(tiny_store), methods=PPF_METHODS, split="test", frame_stride=2)
+    cfg = EvalConfig(
+        store=str(tiny_store),
+        methods=PPF_METHODS,
+        split="test",
+        frame_stride=2,
+        method_options=option_for(PPF_METHODS, "checkpoints", str(checkpoints)),
+    )
     summary = evaluate(cfg, tmp_path / "results")
     failures = pd.read_csv(tmp_path / "results" / "failures.csv")
     assert failures.empty, failures.to_string()
@@ -119,10 +119,11 @@ def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path, 
     assert sorted(frames["frame"].unique()) == [2, 4]
 
 
-def test_missing_checkpoint_fails_the_video_with_a_sentence(tiny_store, tmp_path, monkeypatch):
-    from leaderboards.runner import EvalConfig, evaluate
+def test_missing_checkpoint_fails_the_video_with_a_sentence(tiny_store, tmp_path):
+    from harness.runner import EvalConfig, evaluate
 
-    monkeypatch.setenv("PPFBENCH_CHECKPOINTS", str(tmp_path / "none"))
-    evaluate(EvalConfig(store=str(tiny_store), methods=("ppf-tracker",)), tmp_path / "r")
+    options = {"ppf-tracker": {"checkpoints": str(tmp_path / "none")}}
+    cfg = EvalConfig(store=str(tiny_store), methods=("ppf-tracker",), method_options=options)
+    evaluate(cfg, tmp_path / "r")
     failures = pd.read_csv(tmp_path / "r" / "failures.csv")
     assert len(failures) == 2 and failures["reason"].str.contains("no PPF-Tracker checkpoint").all()

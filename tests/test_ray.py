@@ -14,10 +14,10 @@ import pytest
 
 from datasets.config import SplitPlan, profile_config
 from datasets.generate import GenerationError, generate
-from datasets.lock import lock_path
 from datasets.store import open_store
-from leaderboards.runner import EvalConfig, evaluate
-from ppfbench.executors import RayExecutor
+from harness.runner import EvalConfig, evaluate
+from infra.executors import RayExecutor
+from infra.lock import lock_path
 from tests.test_generate import _tree_digest
 
 

@@ -25,7 +25,7 @@ def results(tmp_path_factory) -> Path:
     """A results folder of the static method on one 4-frame laptop test video."""
     from datasets.config import SplitPlan, profile_config
     from datasets.generate import generate
-    from leaderboards.runner import EvalConfig, evaluate
+    from harness.runner import EvalConfig, evaluate
 
     base = tmp_path_factory.mktemp("recordings")
     cfg = profile_config(

@@ -7,13 +7,13 @@ import textwrap
 
 import pytest
 
-from baselines.protocol import Tracker
-from baselines.registry import UnknownMethodError, available, make_tracker
+from trackers.methods import METHODS, UnknownMethodError, available, make_tracker, methods_in
+from trackers.protocol import Tracker
 
 PLUGIN = '''
 from typing import ClassVar
 
-from baselines.protocol import PartEstimates
+from trackers.protocol import PartEstimates
 
 
 class HoldStill:
@@ -50,20 +50,41 @@ def plugin_on_path(tmp_path, monkeypatch):
     sys.modules.pop("hold_still_plugin", None)
 
 
-def test_builtin_methods_are_registered():
+def test_builtin_methods_are_rows_of_the_table():
     names = available()
     assert {"static", "icp", "icp-oracle-seg"} <= set(names)
     tracker = make_tracker("icp-oracle-seg")
     assert isinstance(tracker, Tracker)
     assert tracker.uses == frozenset({"part_labels"})
     assert make_tracker("icp").uses == frozenset()
+    assert len({spec.name for spec in METHODS}) == len(METHODS)
+    assert all(spec.description for spec in METHODS)
+
+
+def test_options_and_overrides_build_the_rows_configuration(tmp_path):
+    assert make_tracker("ppf-tracker/kf-fixed").config.keyframes.mode == "fixed"
+    assert make_tracker("ppf-tracker/no-kin").config.refine.use_kinematics is False
+    assert make_tracker("ppf-tracker/kf-dynamic").config == make_tracker("ppf-tracker").config
+    assert make_tracker("icp/point-to-plane").config.variant == "point_to_plane"
+    assert make_tracker("ppf-tracker", checkpoints=str(tmp_path)).checkpoints == str(tmp_path)
+    with pytest.raises(ValueError, match="has no option colour"):
+        make_tracker("icp", colour="red")
+
+
+def test_one_configuration_is_evaluated_under_one_name(tiny_store, tmp_path):
+    from harness.runner import EvalConfig, EvaluationError, evaluate
+
+    cfg = EvalConfig(store=str(tiny_store), methods=("ppf-tracker", "ppf-tracker/kf-dynamic"))
+    with pytest.raises(EvaluationError, match="are one configuration"):
+        evaluate(cfg, tmp_path / "r")
+    assert "ppf-tracker/kf-dynamic" not in methods_in("reproduce")
 
 
 def test_a_third_party_tracker_is_found_by_its_entry_point(plugin_on_path, tiny_store, tmp_path):
     assert "hold-still" in available()
     tracker = make_tracker("hold-still")
     assert type(tracker).__name__ == "HoldStill"
-    from leaderboards.runner import EvalConfig, evaluate
+    from harness.runner import EvalConfig, evaluate
 
     summary = evaluate(
         EvalConfig(store=str(tiny_store), methods=("hold-still", "static")), tmp_path / "r"

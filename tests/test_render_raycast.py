@@ -6,10 +6,10 @@ import numpy as np
 import open3d as o3d
 import trimesh
 
-from datasets.camera import Intrinsics, backproject, look_at
 from datasets.render.base import BACKGROUND, MeshArrays
 from datasets.render.raycast import RaycastRenderer, SupportRect, pixel_rays
-from datasets.transforms import invert, make_pose
+from geometry.camera import Intrinsics, backproject, look_at
+from geometry.rigid import invert, make_pose
 
 
 def _box(size, centre=(0, 0, 0)) -> MeshArrays:

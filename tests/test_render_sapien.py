@@ -13,7 +13,6 @@ import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from datasets.camera import Intrinsics, look_at
 from datasets.render.base import BACKGROUND, MeshArrays
 from datasets.render.raycast import RaycastRenderer, SupportRect
 from datasets.render.sapien_camera import (
@@ -23,7 +22,8 @@ from datasets.render.sapien_camera import (
     to_sapien_pose,
     vulkan_available,
 )
-from datasets.transforms import invert, make_pose
+from geometry.camera import Intrinsics, look_at
+from geometry.rigid import invert, make_pose
 
 _AVAILABLE, _REASON = vulkan_available()
 needs_vulkan = pytest.mark.skipif(not _AVAILABLE, reason=_REASON)
@@ -130,7 +130,7 @@ def test_camera_pose_and_projection_match_opencv_convention():
     gl_from_cv = np.diag([1.0, -1.0, -1.0, 1.0])
     assert np.allclose(camera.get_model_matrix(), world_from_camera @ gl_from_cv.T, atol=1e-5)
     # The projection sends an OpenCV camera point to the continuous window coordinate
-    # (fx x / z + cx, fy y / z + cy) (Vulkan viewport, y down), the convention of datasets.camera.
+    # (fx x / z + cx, fy y / z + cy) (Vulkan viewport, y down), the convention of geometry.camera.
     p_cv = np.array([0.3, -0.2, 2.5])
     clip = camera.get_projection_matrix().astype(np.float64) @ np.append(
         gl_from_cv[:3, :3] @ p_cv, 1

@@ -22,8 +22,11 @@ def test_committed_checkpoints_cover_both_profiles(tmp_path) -> None:
             assert (ckpt.dataset, ckpt.category) == (ds, category)
 
 
-def test_every_registered_method_is_reproduced() -> None:
-    from baselines.registry import available
+def test_every_method_of_the_reproduce_group_is_reproduced() -> None:
+    from trackers.methods import METHODS as TABLE
 
-    ours = {m for m in available() if not m.startswith("test-")}
-    assert ours - {"icp/point-to-plane"} == set(METHODS)
+    assert set(METHODS) == {s.name for s in TABLE if "reproduce" in s.groups}
+    # every Table 2 setting is measured by a reproduced method
+    from leaderboards.tables import ABLATIONS
+
+    assert all(set(a.methods) & set(METHODS) for a in ABLATIONS)

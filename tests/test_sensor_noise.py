@@ -14,8 +14,6 @@ from scipy import ndimage
 from scipy.stats import norm
 
 from datasets import sensor_noise
-from datasets.camera import Intrinsics
-from datasets.config_io import from_dict, to_json
 from datasets.sensor_noise import (
     EFFECTS,
     SensorNoiseConfig,
@@ -23,6 +21,8 @@ from datasets.sensor_noise import (
     axial_sigma_m,
     incidence_cos,
 )
+from geometry.camera import Intrinsics
+from infra.config_io import from_dict, to_json
 
 INTR = Intrinsics()
 SMALL = Intrinsics(width=64, height=48, cx=32.0, cy=24.0)  # +-3 degrees around the axis

@@ -13,12 +13,12 @@ import zarr
 
 from datasets.config import SplitPlan, profile_config
 from datasets.generate import GenerationError, generate
-from datasets.lock import lock_path
-from datasets.storage import Location
 from datasets.store import VIDEO_COMPLETE, StoreError, open_store
+from harness.runner import EvalConfig, evaluate
+from infra.lock import lock_path
+from infra.storage import Location
 from leaderboards.build import write_leaderboards
 from leaderboards.recordings import inspect
-from leaderboards.runner import EvalConfig, evaluate
 from tests.test_generate import _tree_digest
 
 

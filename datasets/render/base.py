@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from datasets.camera import Intrinsics
+from geometry.camera import Intrinsics
 
 BACKGROUND = -1
 """Part id of a pixel that hits nothing."""

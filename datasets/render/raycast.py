@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
-from datasets.camera import Intrinsics
 from datasets.render.base import BACKGROUND, MeshArrays, RenderOutput
-from datasets.transforms import apply, invert
+from geometry.camera import Intrinsics
+from geometry.rigid import apply, invert
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ Frames and conventions:
 * Intrinsics: SAPIEN's projection (``set_perspective_parameters``) maps a camera point to the
   continuous window coordinate ``u = fx * x / z + cx`` (OpenCV axes), and Vulkan rasterises at
   pixel centres, so pixel ``u`` is sampled at ``u + 0.5``. That is ppfbench's convention too
-  (:mod:`datasets.camera`), so fx, fy, cx, cy are passed through unchanged.
+  (:mod:`geometry.camera`), so fx, fy, cx, cy are passed through unchanged.
 * ``Position[..., 3]`` is the hardware depth in [0, 1]; 1 (the clear value) means no surface.
 * ``Segmentation[..., 0]`` is the per-scene render id of the visual shape, ``[..., 1]`` the
   per-scene id of its entity. Each part (and the support) is one entity with one shape.
@@ -35,10 +35,10 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from datasets.camera import Intrinsics
 from datasets.render.base import BACKGROUND, MeshArrays, RenderOutput
 from datasets.render.raycast import SupportRect
-from datasets.transforms import invert
+from geometry.camera import Intrinsics
+from geometry.rigid import invert
 
 _PROBE_TIMEOUT_S = 60.0
 _NEAR = 0.01

@@ -10,8 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from baselines.protocol import (
-    CameraIntrinsics,
+from datasets.store import Store
+from geometry.camera import Intrinsics
+from geometry.rigid import orthonormalise
+from harness.perturbation import InitialState, perturb_initial_state, perturbation_rng
+from trackers.protocol import (
     InitInfo,
     JointInfo,
     LabelledObservation,
@@ -19,9 +22,6 @@ from baselines.protocol import (
     PartEstimates,
     Tracker,
 )
-from datasets.store import Store
-from datasets.transforms import orthonormalise
-from leaderboards.perturbation import InitialState, perturb_initial_state, perturbation_rng
 
 ROTATION_TOLERANCE = 1e-6
 
@@ -165,7 +165,7 @@ def run_episode(
             category=attrs["category"],
             part_names=tuple(attrs["parts"]),
             joints=joints,
-            intrinsics=CameraIntrinsics(
+            intrinsics=Intrinsics(
                 **{k: intr[k] for k in ("width", "height", "fx", "fy", "cx", "cy")}
             ),
             observation=observations[0],

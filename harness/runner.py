@@ -14,19 +14,14 @@ import time
 import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import pandas as pd
 
-from baselines.registry import UnknownMethodError, available, make_tracker
-from datasets.config_io import to_dict, to_json
-from datasets.jobs import run_jobs
-from datasets.lock import LockedError, exclusive
-from datasets.storage import Location
 from datasets.store import StoreError, open_store
-from leaderboards.episode import run_episode
-from leaderboards.provenance import provenance
-from leaderboards.results_io import (
+from harness.episode import run_episode
+from harness.results_io import (
     method_slug,
     read_json,
     read_parquet,
@@ -35,8 +30,14 @@ from leaderboards.results_io import (
     write_npz,
     write_parquet,
 )
-from leaderboards.scoring import score_episode
-from leaderboards.summary import summarise
+from harness.scoring import score_episode
+from harness.summary import summarise
+from infra.config_io import to_dict, to_json
+from infra.jobs import run_jobs
+from infra.lock import LockedError, exclusive
+from infra.provenance import provenance
+from infra.storage import Location
+from trackers.methods import UnknownMethodError, available, configuration_of, make_tracker
 
 SPLITS = ("train", "test")
 
@@ -51,15 +52,18 @@ class EvalConfig:
 
     Attributes:
         store: the store's path.
-        methods: registered method names.
+        methods: method names (rows of the methods table or entry points).
         split: ``test`` (default) or ``train``.
         frame_stride: evaluate every S-th frame (larger inter-frame motion without new data).
+        method_options: per method, options that change its row's (``make_tracker``'s
+            overrides), e.g. ``{"ppf-tracker": {"checkpoints": "data/ckpt"}}``.
     """
 
     store: str
     methods: tuple[str, ...]
     split: str = "test"
     frame_stride: int = 1
+    method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,7 @@ class EvalJob:
     method: str
     out: str
     frame_stride: int
+    options: dict[str, Any] = field(default_factory=dict)
 
 
 def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Location]:
@@ -78,24 +83,28 @@ def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Locatio
     return {ext: base / f"{video_id}.{ext}" for ext in ("json", "npz", "parquet")}
 
 
+def _record_failure(paths: dict[str, Location], job: EvalJob, exc: Exception) -> dict:
+    status = {
+        "status": "failed",
+        "method": job.method,
+        "video": job.video_id,
+        "reason": f"{type(exc).__name__}: {exc}".splitlines()[0][:500],
+        "traceback": traceback.format_exc(limit=5),
+    }
+    write_json(paths["json"], status)
+    return status
+
+
 def run_eval_job(job: EvalJob) -> dict:
     """Run one method on one video and score it. A tracker's failure is recorded, not raised."""
     store = open_store(job.store, check_videos=False)
     paths = _video_paths(Location.of(job.out), job.method, job.video_id)
-    tracker = make_tracker(job.method)
+    tracker = make_tracker(job.method, **job.options)
     privileged = bool(getattr(tracker, "uses", frozenset()))
     try:
         result = run_episode(tracker, store, job.video_id, job.frame_stride)
     except Exception as exc:  # a tracker's bug must not stop the run: record it
-        status = {
-            "status": "failed",
-            "method": job.method,
-            "video": job.video_id,
-            "reason": f"{type(exc).__name__}: {exc}".splitlines()[0][:500],
-            "traceback": traceback.format_exc(limit=5),
-        }
-        write_json(paths["json"], status)
-        return status
+        return _record_failure(paths, job, exc)
     write_npz(
         paths["npz"],
         frames=result.frames,
@@ -126,11 +135,19 @@ def check_request(cfg: EvalConfig) -> list[str]:
         raise EvaluationError(f"no method given; known: {', '.join(available())}")
     for method in cfg.methods:
         try:
-            make_tracker(method)
-        except UnknownMethodError as exc:
+            make_tracker(method, **cfg.method_options.get(method, {}))
+        except (UnknownMethodError, TypeError, ValueError) as exc:
             raise EvaluationError(str(exc)) from None
     if len(set(cfg.methods)) != len(cfg.methods):
         raise EvaluationError("a method is named twice in --methods")
+    configurations = {}
+    for method in cfg.methods:
+        other = configurations.setdefault(configuration_of(method), method)
+        if other != method:
+            raise EvaluationError(f"{other} and {method} are one configuration; name one of them")
+    unused = set(cfg.method_options) - set(cfg.methods)
+    if unused:
+        raise EvaluationError(f"options for a method not evaluated: {', '.join(sorted(unused))}")
     if cfg.split not in SPLITS:
         raise EvaluationError(f"unknown split {cfg.split!r}; known: {', '.join(SPLITS)}")
     if cfg.frame_stride < 1:
@@ -207,7 +224,14 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
     _prepare_out(out, cfg, overwrite)
     jobs = [
         # absolute paths: workers (a Ray cluster's) may run in another directory
-        EvalJob(str(Location.of(cfg.store)), vid, method, str(out), cfg.frame_stride)
+        EvalJob(
+            str(Location.of(cfg.store)),
+            vid,
+            method,
+            str(out),
+            cfg.frame_stride,
+            cfg.method_options.get(method, {}),
+        )
         for method in cfg.methods
         for vid in videos
     ]
@@ -245,7 +269,9 @@ def finalise(
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)
     video_meta = {v.video_id: v.attrs for v in store.videos(split=cfg.split)}
-    privileged = {m: bool(make_tracker(m).uses) for m in cfg.methods}
+    privileged = {
+        m: bool(make_tracker(m, **cfg.method_options.get(m, {})).uses) for m in cfg.methods
+    }
     summary = summarise(
         per_frame, failures_df, video_meta, list(cfg.methods), privileged, store.attrs["dataset"]
     )

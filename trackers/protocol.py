@@ -10,29 +10,14 @@ tracker. The one privileged input, ground-truth per-point part labels, exists on
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Literal, Protocol, runtime_checkable
+from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from geometry.camera import Intrinsics
+
 PRIVILEGED_INPUTS = frozenset({"part_labels"})
 """Every privileged input a tracker may declare in ``uses``."""
-
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics in pixels (OpenCV axes, pixel centres at u + 0.5, v + 0.5)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """(3, 3) float64."""
-        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,7 +91,7 @@ class InitInfo:
     category: str
     part_names: tuple[str, ...]
     joints: tuple[JointInfo, ...]
-    intrinsics: CameraIntrinsics
+    intrinsics: Intrinsics
     observation: Observation
     part_poses: np.ndarray
     part_extents: np.ndarray
@@ -132,14 +117,15 @@ class PartEstimates:
 class Tracker(Protocol):
     """A method under test. One instance tracks one video at a time.
 
+    Its name is its row in :data:`trackers.methods.METHODS` (or its entry point's name), not an
+    attribute of the tracker.
+
     Attributes:
-        name: the registered name.
         uses: privileged inputs the method needs (a subset of :data:`PRIVILEGED_INPUTS`);
             empty for an honest method. Tables mark privileged rows with a dagger.
     """
 
-    name: ClassVar[str]
-    uses: ClassVar[frozenset[str]]
+    uses: frozenset[str]
 
     def reset(self, init: InitInfo) -> None:
         """Start a new video."""

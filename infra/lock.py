@@ -17,7 +17,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from datasets.storage import Location
+from infra.storage import Location
 
 
 class LockedError(ValueError):

@@ -11,7 +11,7 @@ import os
 import numpy as np
 import pandas as pd
 
-from datasets.storage import Location
+from infra.storage import Location
 
 Where = str | os.PathLike | Location
 

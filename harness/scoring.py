@@ -9,15 +9,14 @@ import numpy as np
 import pandas as pd
 
 from datasets.store import Store
-from datasets.transforms import invert
-from leaderboards.episode import EpisodeResult
+from geometry.joints import joint_motion, joint_state_from_poses
+from geometry.rigid import invert
+from harness.episode import EpisodeResult
 from metrics import (
     LOST_ROTATION_DEG,
     LOST_TRANSLATION_M,
     aabb_iou_legacy,
-    joint_motion,
     joint_state_error,
-    joint_state_from_poses,
     lost_frame,
     obb_iou_batch,
     rotation_error_deg,

@@ -7,7 +7,7 @@ import subprocess
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from leaderboards.machine import describe_machine
+from infra.machine import describe_machine
 
 PACKAGES = (
     "ppfbench",

@@ -1,4 +1,5 @@
-"""The one place where 4x4 rigid transforms are built and inverted (scipy underneath).
+"""Rigid transforms: the one place where 4x4 poses are built, inverted and applied (scipy
+underneath).
 
 Poses are float64 (4, 4) matrices with column vectors: ``p_a = a_from_b @ p_b``.
 """
@@ -39,16 +40,6 @@ def invert(pose: np.ndarray) -> np.ndarray:
 def apply(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
     """``pose`` (4, 4) applied to points (N, 3); returns (N, 3) in the pose's dtype promotion."""
     return points @ pose[:3, :3].T + pose[:3, 3]
-
-
-def axis_motion(joint_type: str, axis: np.ndarray, q: float) -> np.ndarray:
-    """The joint motion of a URDF revolute (rotation by q rad) or prismatic (q m) joint."""
-    axis = np.asarray(axis, float)
-    if joint_type == "revolute":
-        return make_pose(Rotation.from_rotvec(axis * q).as_matrix())
-    if joint_type == "prismatic":
-        return make_pose(translation=axis * q)
-    raise ValueError(f"no motion for joint type {joint_type!r}")
 
 
 def orthonormalise(rotation: np.ndarray) -> np.ndarray:

@@ -1,0 +1,230 @@
+"""The methods table: every method by name, ours as rows of :data:`METHODS`, third-party ones by
+entry point.
+
+A row names its target (a tracker class or factory, as ``"module:attribute"``, imported only when
+the method is made), the keyword options it is built with, and a one-line description, as
+nerfstudio's method configs do. One adapter class serves several rows: PPF-Tracker's ablations are
+rows with other options, not subclasses. ``make_tracker(name, **overrides)`` builds a fresh
+tracker; the harness hands overrides (for example ``checkpoints``) to its workers in the jobs it
+plans, never through the environment.
+
+A user adds a method with one file and one line in their own ``pyproject.toml``::
+
+    [project.entry-points."ppfbench.trackers"]
+    my-method = "my_package.my_tracker:MyTracker"
+
+where ``MyTracker(**overrides)`` builds a :class:`~trackers.protocol.Tracker`. The entry point's
+name is the method name in ``--methods``; the first line of its docstring is its description.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from typing import Any
+
+from trackers.protocol import PRIVILEGED_INPUTS, Tracker
+
+ENTRY_POINT_GROUP = "ppfbench.trackers"
+
+
+class UnknownMethodError(ValueError):
+    """An unknown method name; the message lists the known ones."""
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One method: a row of the table.
+
+    Attributes:
+        name: the method name in ``--methods`` and in every table.
+        target: ``"module:attribute"`` of a tracker class or factory, or the callable itself.
+        description: one line, shown by ``ppfbench methods``.
+        options: keyword arguments of ``target`` (JSON values); ``make_tracker``'s overrides
+            may change only these.
+        same_as: another row's name when this row is the same configuration under a second
+            name (it is then evaluated once, under one of the two names).
+        table2: the (study, setting) pairs of the paper's Table 2 this row measures.
+        groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed).
+    """
+
+    name: str
+    target: str | Callable[..., Tracker]
+    description: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    same_as: str | None = None
+    table2: tuple[tuple[str, str], ...] = ()
+    groups: tuple[str, ...] = ("reproduce",)
+
+
+_PPF = "baselines.ppf:PpfTracker"
+_PPF_OPTIONS = {
+    "keyframes": "dynamic",
+    "keyframe_interval": 15,
+    "kinematics": True,
+    "checkpoints": None,  # None: the committed checkpoints (ppf_tracker/checkpoints)
+}
+
+METHODS: tuple[MethodSpec, ...] = (
+    MethodSpec(
+        "ppf-tracker",
+        _PPF,
+        "PPF-Tracker: point-pair voting, dynamic keyframes and kinematic refinement",
+        _PPF_OPTIONS,
+        table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
+        groups=("reproduce", "bench"),
+    ),
+    MethodSpec(
+        "ppf-tracker/kf-none",
+        _PPF,
+        "ablation: no keyframes, the previous frame is always the reference",
+        {**_PPF_OPTIONS, "keyframes": "none"},
+        table2=(("Keyframe selection", "none"),),
+        groups=("reproduce", "bench"),
+    ),
+    MethodSpec(
+        "ppf-tracker/kf-fixed",
+        _PPF,
+        "ablation: a new keyframe every 15 tracked frames",
+        {**_PPF_OPTIONS, "keyframes": "fixed"},
+        table2=(("Keyframe selection", "fixed"),),
+    ),
+    MethodSpec(
+        "ppf-tracker/kf-dynamic",
+        _PPF,
+        "Table 2's dynamic-keyframe row: the full method under the ablation's name",
+        _PPF_OPTIONS,
+        same_as="ppf-tracker",
+        table2=(("Keyframe selection", "dynamic"),),
+        groups=(),
+    ),
+    MethodSpec(
+        "ppf-tracker/no-kin",
+        _PPF,
+        "ablation: dynamic keyframes, no kinematic term in the refinement",
+        {**_PPF_OPTIONS, "kinematics": False},
+        table2=(("Kinematic constraints", "off"),),
+    ),
+    MethodSpec(
+        "icp",
+        "baselines.icp:IcpTracker",
+        "per-part ICP (open3d, point-to-point); points go to the nearest posed part model",
+        {"variant": "point_to_point", "oracle_segmentation": False},
+        groups=("reproduce", "bench"),
+    ),
+    MethodSpec(
+        "icp/point-to-plane",
+        "baselines.icp:IcpTracker",
+        "icp with the point-to-plane objective (normals of the observed points)",
+        {"variant": "point_to_plane", "oracle_segmentation": False},
+        groups=("bench",),
+    ),
+    MethodSpec(
+        "icp-oracle-seg",
+        "baselines.icp:IcpTracker",
+        "per-part ICP on ground-truth part labels (privileged)",
+        {"variant": "point_to_point", "oracle_segmentation": True},
+        groups=("reproduce", "bench"),
+    ),
+    MethodSpec(
+        "static",
+        "baselines.static:StaticTracker",
+        "keeps the frame-0 estimate for the whole video: the floor every method must beat",
+        groups=("reproduce", "bench"),
+    ),
+)
+"""Our methods, in the order tables list them."""
+
+_EXTRA: dict[str, MethodSpec] = {}
+
+
+def add_method(spec: MethodSpec) -> MethodSpec:
+    """Make a method known to this process only (tests, notebooks); workers in other processes
+    do not see it: share a method through an entry point instead."""
+    if spec.name in _builtin() or spec.name in _EXTRA:
+        raise ValueError(f"method {spec.name!r} is defined twice")
+    _EXTRA[spec.name] = spec
+    return spec
+
+
+def _builtin() -> dict[str, MethodSpec]:
+    return {spec.name: spec for spec in METHODS}
+
+
+def _entry_point_spec(ep) -> MethodSpec:
+    doc = (getattr(ep.load(), "__doc__", None) or "").strip().splitlines()
+    return MethodSpec(ep.name, ep.value, doc[0] if doc else "(no description)", groups=())
+
+
+def _entry_points() -> dict:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def available() -> list[str]:
+    """Every known method name, ours and the installed third-party ones, sorted."""
+    return sorted(set(_builtin()) | set(_EXTRA) | set(_entry_points()))
+
+
+def method_spec(name: str) -> MethodSpec:
+    """The row of ``name`` (an entry point's is made from the entry point).
+
+    Raises:
+        UnknownMethodError: listing the known names.
+    """
+    spec = _builtin().get(name) or _EXTRA.get(name)
+    if spec is not None:
+        return spec
+    eps = _entry_points()
+    if name not in eps:
+        raise UnknownMethodError(f"unknown method {name!r}; known: {', '.join(available())}")
+    return _entry_point_spec(eps[name])
+
+
+def methods_in(group: str) -> tuple[str, ...]:
+    """Our method names in ``group`` (``reproduce``, ``bench``), in table order."""
+    return tuple(spec.name for spec in METHODS if group in spec.groups)
+
+
+def methods_for_setting(study: str, setting: str) -> tuple[str, ...]:
+    """Our method names that measure one of Table 2's settings; a second name of a configuration
+    comes before the configuration's own name."""
+    rows = [spec for spec in METHODS if (study, setting) in spec.table2]
+    return tuple(s.name for s in sorted(rows, key=lambda s: s.same_as is None))
+
+
+def configuration_of(name: str) -> str:
+    """The name under which ``name``'s configuration is evaluated (itself, or its ``same_as``)."""
+    return method_spec(name).same_as or name
+
+
+def _resolve(target: str | Callable[..., Tracker]) -> Callable[..., Tracker]:
+    if not isinstance(target, str):
+        return target
+    module, _, attribute = target.partition(":")
+    return getattr(importlib.import_module(module), attribute)
+
+
+def make_tracker(name: str, **overrides: Any) -> Tracker:
+    """A fresh tracker by name, its row's options changed by ``overrides``.
+
+    Raises:
+        UnknownMethodError: listing the known names.
+        ValueError: an override the method does not have, or a tracker that declares an
+            unknown privileged input.
+    """
+    spec = method_spec(name)
+    unknown = set(overrides) - set(spec.options)
+    if unknown:
+        raise ValueError(f"method {name!r} has no option {', '.join(sorted(unknown))}")
+    tracker = _resolve(spec.target)(**{**spec.options, **overrides})
+    undeclared = set(getattr(tracker, "uses", frozenset())) - PRIVILEGED_INPUTS
+    if undeclared:
+        raise ValueError(f"tracker {name!r} declares unknown inputs {sorted(undeclared)}")
+    return tracker
+
+
+def option_for(methods: tuple[str, ...], option: str, value: Any) -> dict[str, dict[str, Any]]:
+    """``{method: {option: value}}`` for those of ``methods`` that have ``option``."""
+    return {m: {option: value} for m in methods if option in method_spec(m).options}
