@@ -13,7 +13,6 @@ import os
 import tempfile
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import zarr
@@ -31,25 +30,16 @@ from datasets.store import (
     create_store,
 )
 from datasets.video import VideoJob, run_video_job
+from datasets.video_ids import video_id
 from infra.config_io import to_dict, to_json
 from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
+from infra.provenance import package_version
 from infra.storage import Location
 
 
 class GenerationError(ValueError):
     """A generation request that cannot be carried out; the message is one sentence."""
-
-
-def package_version() -> str:
-    try:
-        return version("ppfbench")
-    except PackageNotFoundError:
-        return "unknown"
-
-
-def video_id(category: str, instance_id: str, index: int) -> str:
-    return f"{category}-{instance_id}-{index:02d}"
 
 
 def _instance_ids(cfg: GeneratorConfig, category: str) -> list[str]:

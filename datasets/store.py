@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
 
 import numpy as np
 import zarr
 
+from datasets.video_meta import VideoMeta
 from infra.storage import Location
 
 SCHEMA_VERSION = 2
@@ -168,25 +168,6 @@ def completed_videos(where: str | os.PathLike | Location) -> set[str]:
     return out
 
 
-@dataclass(frozen=True)
-class VideoInfo:
-    """What the store says about one video (its group attributes)."""
-
-    attrs: dict
-
-    @property
-    def video_id(self) -> str:
-        return self.attrs["video_id"]
-
-    @property
-    def n_frames(self) -> int:
-        return int(self.attrs["n_frames"])
-
-    @property
-    def parts(self) -> list[str]:
-        return list(self.attrs["parts"])
-
-
 class Store:
     """A validated store, opened read-only. Use :func:`open_store`."""
 
@@ -194,22 +175,26 @@ class Store:
         self.path = location
         self._root = root
         self.attrs = dict(root.attrs)
+        self._videos: dict[str, VideoMeta] = {}
 
     @property
     def video_ids(self) -> list[str]:
         """All videos in planning order."""
         return list(self.attrs["videos_planned"])
 
-    def videos_by_id(self, video_ids: list[str]) -> list[VideoInfo]:
-        """The attributes of the given videos."""
-        return [VideoInfo(dict(self._root[f"videos/{vid}"].attrs)) for vid in video_ids]
+    def video(self, video_id: str) -> VideoMeta:
+        """One video's metadata (read from the store once, then kept)."""
+        if video_id not in self._videos:
+            attrs = dict(self._root[f"videos/{video_id}"].attrs)
+            self._videos[video_id] = VideoMeta.from_attrs(attrs)
+        return self._videos[video_id]
 
-    def videos(self, split: str | None = None, category: str | None = None) -> list[VideoInfo]:
+    def videos(self, split: str | None = None, category: str | None = None) -> list[VideoMeta]:
         """The videos of a split and/or category, in planning order."""
         return [
-            info
-            for info in self.videos_by_id(self.video_ids)
-            if split in (None, info.attrs["split"]) and category in (None, info.attrs["category"])
+            meta
+            for meta in map(self.video, self.video_ids)
+            if split in (None, meta.split) and category in (None, meta.category)
         ]
 
     def observations(self, video_id: str) -> zarr.Group:
@@ -223,8 +208,7 @@ class Store:
     def depth_m(self, video_id: str, frame: int) -> np.ndarray:
         """(H, W) float32 depth of one frame in metres (0 = no return)."""
         raw = self.observations(video_id)["depth"][frame]
-        unit = self._root[f"videos/{video_id}"].attrs["depth_unit_m"]
-        return raw.astype(np.float32) * np.float32(unit)
+        return raw.astype(np.float32) * np.float32(self.video(video_id).depth_unit_m)
 
 
 def _expected_shape(shape_spec: tuple, dims: dict) -> tuple[int, ...]:

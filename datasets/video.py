@@ -28,6 +28,7 @@ from datasets.trajectory import (
     robot_trajectory,
     tripod_camera_trajectory,
 )
+from datasets.video_meta import JointMeta, VideoMeta
 from geometry.rigid import invert
 from infra.config_io import from_dict
 from infra.storage import Location
@@ -100,21 +101,29 @@ def _world_vertices_extremes(
     return lo, hi
 
 
-def kinematic_description(obj: ArticulatedObject, axis_direction, axis_point) -> list[dict]:
-    """The joints as stored in a video's attributes (axes in the parent part's frame)."""
-    return [
-        {
-            "name": j.name,
-            "type": j.type,
-            "parent": j.parent,
-            "child": j.child,
-            "axis_direction": [float(x) for x in axis_direction[i]],
-            "axis_point": [float(x) for x in axis_point[i]],
-            "lower": j.lower,
-            "upper": j.upper,
-        }
+def kinematic_description(
+    obj: ArticulatedObject, axis_direction: np.ndarray, axis_point: np.ndarray
+) -> tuple[JointMeta, ...]:
+    """The joints as stored in a video's metadata.
+
+    Args:
+        obj: the object (joint names, types, parts, limits).
+        axis_direction: (J, 3) unit vectors in the parent part's frame.
+        axis_point: (J, 3) metres, points on the axes in the parent part's frame.
+    """
+    return tuple(
+        JointMeta(
+            j.name,
+            j.type,
+            j.parent,
+            j.child,
+            tuple(float(x) for x in axis_direction[i]),
+            tuple(float(x) for x in axis_point[i]),
+            j.lower,
+            j.upper,
+        )
         for i, j in enumerate(obj.joints)
-    ]
+    )
 
 
 def _load_object(object_dir: str, category: str) -> tuple[ArticulatedObject, SapienKinematics]:
@@ -232,26 +241,28 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
         part_image[t] = out.part_id
         poses[t] = camera_from_world @ world_from_links[t] @ frames.link_from_part
 
-    attrs = {
-        "video_id": job.video_id,
-        "category": job.category,
-        "instance_id": job.instance_id,
-        "split": job.split,
-        "video_index": job.video_index,
-        "n_frames": T,
-        "n_points": cfg.n_points,
-        "fps": cfg.fps,
-        "parts": obj.part_names,
-        "joints": kinematic_description(obj, frames.axis_direction, frames.axis_point),
-        "intrinsics": intr.to_dict(),
-        "depth_unit_m": DEPTH_UNIT_M,
-        "renderer": cfg.renderer,
-        "support": {"type": "rectangle", "size_m": [side, side], "plane": "world z = 0"},
-        "distractors": scene.distractors,
-        "sensor_noise": scene.noise is not None,
-        "crop_margin_px": scene.crop_margin_px,
-        "object_dir": job.object_dir.removeprefix(job.store.rstrip("/") + "/"),
-    }
+    meta = VideoMeta(
+        video_id=job.video_id,
+        category=job.category,
+        instance_id=job.instance_id,
+        split=job.split,
+        video_index=job.video_index,
+        n_frames=T,
+        n_points=cfg.n_points,
+        fps=cfg.fps,
+        parts=tuple(obj.part_names),
+        joints=kinematic_description(obj, frames.axis_direction, frames.axis_point),
+        intrinsics=intr,
+        depth_unit_m=DEPTH_UNIT_M,
+        renderer=cfg.renderer,
+        extra={
+            "support": {"type": "rectangle", "size_m": [side, side], "plane": "world z = 0"},
+            "distractors": scene.distractors,
+            "sensor_noise": scene.noise is not None,
+            "crop_margin_px": scene.crop_margin_px,
+            "object_dir": job.object_dir.removeprefix(job.store.rstrip("/") + "/"),
+        },
+    )
     obs = {
         "points": points,
         "depth": depth,
@@ -267,7 +278,7 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
         "camera_poses": world_from_camera,
         "object_pose": world_from_object,
     }
-    return attrs, obs, gt
+    return meta.to_attrs(), obs, gt
 
 
 def _make_renderer(

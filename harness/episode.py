@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from datasets.store import Store
-from geometry.camera import Intrinsics
 from geometry.rigid import orthonormalise
 from harness.perturbation import InitialState, perturb_initial_state, perturbation_rng
 from trackers.protocol import (
@@ -57,14 +56,13 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 def initial_state(store: Store, video_id: str) -> InitialState:
     """The perturbed frame-0 state of a video (the same for every method)."""
-    attrs = store.videos_by_id([video_id])[0].attrs
+    joints = store.video(video_id).joints
     gt = store.ground_truth(video_id)
-    joints = attrs["joints"]
     return perturb_initial_state(
         gt["poses"][0],
         gt["extents"][0],
-        np.array([j["axis_direction"] for j in joints], dtype=np.float64).reshape(-1, 3),
-        np.array([j["axis_point"] for j in joints], dtype=np.float64).reshape(-1, 3),
+        np.array([j.axis_direction for j in joints], dtype=np.float64).reshape(-1, 3),
+        np.array([j.axis_point for j in joints], dtype=np.float64).reshape(-1, 3),
         perturbation_rng(int(store.attrs["seed"]), video_id),
     )
 
@@ -81,7 +79,7 @@ class VideoObservations:
         self._points = obs["points"][:]
         self._mask = obs["mask"][:]
         self._timestamps = obs["timestamps"][:]
-        unit = np.float32(store.videos_by_id([video_id])[0].attrs["depth_unit_m"])
+        unit = np.float32(store.video(video_id).depth_unit_m)
         self._depth = obs["depth"][:].astype(np.float32) * unit
         self._labels = store.ground_truth(video_id)["part_labels"][:] if labelled else None
 
@@ -142,32 +140,29 @@ def run_episode(
     Raises:
         InvalidOutput: from :func:`check_estimates`; any exception of the tracker propagates.
     """
-    attrs = store.videos_by_id([video_id])[0].attrs
+    meta = store.video(video_id)
     labelled = "part_labels" in getattr(tracker, "uses", frozenset())
     observations = VideoObservations(store, video_id, labelled)
     init = initial_state(store, video_id)
-    intr = attrs["intrinsics"]
     joints = tuple(
         JointInfo(
-            name=j["name"],
-            type=j["type"],
-            parent=int(j["parent"]),
-            child=int(j["child"]),
+            name=j.name,
+            type=j.type,
+            parent=j.parent,
+            child=j.child,
             axis_direction=_readonly(init.axis_directions[i]),
             axis_point=_readonly(init.axis_points[i]),
         )
-        for i, j in enumerate(attrs["joints"])
+        for i, j in enumerate(meta.joints)
     )
-    n_parts = len(attrs["parts"])
+    n_parts = meta.n_parts
     tracker.reset(
         InitInfo(
             dataset=str(store.attrs["dataset"]),
-            category=attrs["category"],
-            part_names=tuple(attrs["parts"]),
+            category=meta.category,
+            part_names=meta.parts,
             joints=joints,
-            intrinsics=Intrinsics(
-                **{k: intr[k] for k in ("width", "height", "fx", "fy", "cx", "cy")}
-            ),
+            intrinsics=meta.intrinsics,
             observation=observations[0],
             part_poses=_readonly(init.poses.copy()),
             part_extents=_readonly(init.extents.copy()),

@@ -268,7 +268,7 @@ def finalise(
     per_frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)
-    video_meta = {v.video_id: v.attrs for v in store.videos(split=cfg.split)}
+    video_meta = {v.video_id: v for v in store.videos(split=cfg.split)}
     privileged = {
         m: bool(make_tracker(m, **cfg.method_options.get(m, {})).uses) for m in cfg.methods
     }

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from datasets.store import Store
+from datasets.video_meta import JointMeta
 from geometry.joints import joint_motion, joint_state_from_poses
 from geometry.rigid import invert
 from harness.episode import EpisodeResult
@@ -25,15 +26,12 @@ from metrics import (
 
 
 def rest_child_in_parent(
-    joint: dict, parent_pose: np.ndarray, child_pose: np.ndarray, q: float
+    joint: JointMeta, parent_pose: np.ndarray, child_pose: np.ndarray, q: float
 ) -> np.ndarray:
     """(4, 4) parent_from_child at the joint's rest state, from one ground-truth frame."""
-    rest = float(np.clip(0.0, joint["lower"], joint["upper"]))
+    rest = float(np.clip(0.0, joint.lower, joint.upper))
     motion = joint_motion(
-        joint["type"],
-        np.asarray(joint["axis_direction"]),
-        np.asarray(joint["axis_point"]),
-        q - rest,
+        joint.type, np.asarray(joint.axis_direction), np.asarray(joint.axis_point), q - rest
     )
     return invert(motion) @ invert(parent_pose) @ child_pose
 
@@ -42,14 +40,14 @@ def score_episode(
     store: Store, video_id: str, method: str, privileged: bool, result: EpisodeResult
 ) -> pd.DataFrame:
     """The per-frame rows of docs/RESULTS.md for one method on one video."""
-    attrs = store.videos_by_id([video_id])[0].attrs
+    meta = store.video(video_id)
     gt = store.ground_truth(video_id)
     frames = result.frames[1:]
     gt_poses = gt["poses"][:][frames]
     gt_extents = gt["extents"][:][frames]
     gt_q = gt["joint_states"][:]
     pred_poses, pred_extents = result.poses[1:], result.extents[1:]
-    n_frames, n_parts = len(frames), len(attrs["parts"])
+    n_frames, n_parts = len(frames), meta.n_parts
 
     rot = rotation_error_deg(pred_poses[..., :3, :3], gt_poses[..., :3, :3])
     trans = translation_error_m(pred_poses[..., :3, 3], gt_poses[..., :3, 3])
@@ -70,19 +68,14 @@ def score_episode(
     joint_err = np.full((n_frames, n_parts), np.nan)
     joint_type = [""] * n_parts
     all_gt_poses = gt["poses"]
-    for j, joint in enumerate(attrs["joints"]):
-        p, c = int(joint["parent"]), int(joint["child"])
+    for j, joint in enumerate(meta.joints):
+        p, c = joint.parent, joint.child
         rest = rest_child_in_parent(joint, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, j])
-        args = (
-            joint["type"],
-            np.asarray(joint["axis_direction"]),
-            np.asarray(joint["axis_point"]),
-            rest,
-        )
+        args = (joint.type, np.asarray(joint.axis_direction), np.asarray(joint.axis_point), rest)
         q_pred = joint_state_from_poses(pred_poses[:, p], pred_poses[:, c], *args)
         q_true = joint_state_from_poses(gt_poses[:, p], gt_poses[:, c], *args)
-        joint_err[:, c] = joint_state_error(q_pred, q_true, joint["type"])
-        joint_type[c] = joint["type"]
+        joint_err[:, c] = joint_state_error(q_pred, q_true, joint.type)
+        joint_type[c] = joint.type
 
     lost = np.zeros((n_frames, n_parts), dtype=bool)
     for k in range(n_parts):
@@ -94,14 +87,14 @@ def score_episode(
     return pd.DataFrame(
         {
             "dataset": store.attrs["dataset"],
-            "category": attrs["category"],
-            "instance": attrs["instance_id"],
+            "category": meta.category,
+            "instance": meta.instance_id,
             "video": video_id,
             "method": method,
             "privileged": privileged,
             "frame": np.repeat(frames, n_parts),
             "part": np.tile(np.arange(n_parts), n_frames),
-            "part_name": np.tile(np.array(attrs["parts"], dtype=object), n_frames),
+            "part_name": np.tile(np.array(meta.parts, dtype=object), n_frames),
             "rot_err_deg": rot.ravel(),
             "trans_err_m": trans.ravel(),
             "iou_3d_pct": iou.ravel(),

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from datasets.video_meta import VideoMeta
 from metrics import ACCURACY_THRESHOLDS, accuracy, drift_slope_per_100, timing_summary
 
 SUMMARY_COLUMNS = [
@@ -43,7 +44,7 @@ def _per_video(rows: pd.DataFrame) -> pd.DataFrame:
 def summarise(
     per_frame: pd.DataFrame,
     failures: pd.DataFrame,
-    video_meta: dict[str, dict],
+    video_meta: dict[str, VideoMeta],
     methods: list[str],
     privileged: dict[str, bool],
     dataset: str,
@@ -53,22 +54,22 @@ def summarise(
     Args:
         per_frame: the rows of every successful video.
         failures: method, video, reason of every failed video.
-        video_meta: video id -> its store attributes (category, parts), for failed-only cells.
+        video_meta: video id -> its metadata (category, parts), for failed-only cells.
         methods: method order.
         privileged: method -> whether it declares privileged inputs (also for a method that
             failed on every video, which has no per-frame rows to say so).
         dataset: the store's dataset name.
     """
     rows = []
-    categories = sorted({m["category"] for m in video_meta.values()})
+    categories = sorted({m.category for m in video_meta.values()})
     for method in methods:
         mine = per_frame[per_frame["method"] == method] if len(per_frame) else per_frame
         failed = failures[failures["method"] == method]["video"].tolist() if len(failures) else []
         for category in categories:
-            cat_videos = [v for v, m in video_meta.items() if m["category"] == category]
+            cat_videos = [v for v, m in video_meta.items() if m.category == category]
             n_failed = sum(v in cat_videos for v in failed)
             # instances of a category may differ in part count (1-3 drawers): the longest list
-            parts = max((video_meta[v]["parts"] for v in cat_videos), key=len)
+            parts = max((video_meta[v].parts for v in cat_videos), key=len)
             cell = mine[mine["category"] == category] if len(mine) else mine
             per_video = _per_video(cell) if len(cell) else pd.DataFrame()
             lost_any = per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan

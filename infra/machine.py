@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import platform
+from collections.abc import Mapping
 
 
 def _cpu_model() -> str:
@@ -42,7 +43,20 @@ def describe_machine() -> dict:
     }
 
 
-def machine_line(desc: dict | None = None) -> str:
-    """The description in one line, e.g. for a table's footnote."""
-    d = desc or describe_machine()
-    return f"{d['cpu']}, {d['cores']} cores, {d['memory_gib']} GiB, {d['os']}, Python {d['python']}"
+def machine_line(desc: Mapping | None = None) -> str:
+    """A machine description (:func:`describe_machine`'s dict, default this machine's) in one
+    line, e.g. "AMD EPYC, 2 cores, 23.5 GiB, Linux ..., Python 3.11.7, GPU: none used"; missing
+    fields are left out."""
+    d = describe_machine() if desc is None else desc
+    parts = [str(d["cpu"])] if d.get("cpu") else []
+    if d.get("cores") is not None:
+        parts.append(f"{d['cores']} cores")
+    if d.get("memory_gib") is not None:
+        parts.append(f"{d['memory_gib']} GiB")
+    if d.get("os"):
+        parts.append(str(d["os"]))
+    if d.get("python"):
+        parts.append(f"Python {d['python']}")
+    if d.get("gpu"):
+        parts.append(f"GPU: {d['gpu']}")
+    return ", ".join(parts)

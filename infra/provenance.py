@@ -22,14 +22,18 @@ PACKAGES = (
 )
 
 
+def package_version(name: str = "ppfbench", missing: str = "unknown") -> str:
+    """The installed version of the distribution ``name``, or ``missing`` when it is not
+    installed (a store's ``package_version`` is ppfbench's, ``"unknown"`` when not installed)."""
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return missing
+
+
 def package_versions() -> dict[str, str]:
-    out = {}
-    for name in PACKAGES:
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = "not installed"
-    return out
+    """The installed version of every package in :data:`PACKAGES` (``"not installed"``)."""
+    return {name: package_version(name, missing="not installed") for name in PACKAGES}
 
 
 def git_revision(repo: Path | None = None) -> str:

@@ -12,10 +12,17 @@ OUT/plots/<kind>_<dataset>.png      drift, errors, accuracy
 
 Table 2 is written whenever pm_videos is present, with the paper's ablation rows even when no
 ablation method was measured; its note lists the settings not measured here.
+
+The index ends with the rerun recordings (``.rrd``) given to :func:`write_leaderboards`, or
+added later by :func:`link_recordings` (``ppfbench reproduce`` records after the tables), each
+linked by its path relative to OUT. Every path written (results folders, stores, commands) is a
+shown path (:mod:`leaderboards.paths`): relative to the working directory, never an absolute
+path of this machine.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +31,17 @@ import pandas as pd
 
 from harness.results_io import read_csv, read_json, read_parquet
 from infra.storage import Location
+from leaderboards.assembly import LeaderboardTable
+from leaderboards.notes import run_dataset
+from leaderboards.paths import shown_run
 from leaderboards.plots import write_plots
 from leaderboards.reported import load_reported
-from leaderboards.tables import LeaderboardTable, build_tables, run_dataset, write_table
+from leaderboards.tables import build_tables
+from leaderboards.writers import write_table
+
+INDEX = "index.md"
+RECORDINGS_HEADING = "## Recordings"
+"""The index's last section; :func:`link_recordings` replaces it."""
 
 
 @dataclass(frozen=True)
@@ -93,10 +108,47 @@ def combine(results: Sequence[Results]) -> tuple[pd.DataFrame, pd.DataFrame, lis
     return summary, per_frame, [r.run for r in results]
 
 
+def recordings_section(recordings: Sequence[Path], out: Path) -> str:
+    """The index's recordings section: each ``.rrd`` linked relative to ``out``, grouped by its
+    folder (one per dataset, as ``ppfbench reproduce`` writes them), in the order given."""
+    lines = [RECORDINGS_HEADING, ""]
+    if not recordings:
+        lines.append(
+            "No recording linked. `ppfbench inspect RESULTS --out DIR` records the worst videos "
+            "of a results folder for the rerun viewer."
+        )
+        return "\n".join(lines) + "\n"
+    lines += [
+        "Rerun recordings of the worst videos (by mean rotation error) of the methods a user is "
+        "likely to inspect, PPF-Tracker first: point cloud, true (green) and predicted (red) "
+        "boxes, joint axes, error curves (rotation in °, translation in cm). Open one with "
+        "`rerun FILE.rrd`.",
+        "",
+    ]
+    groups: dict[str, list[Path]] = {}
+    for path in recordings:
+        groups.setdefault(Path(path).parent.name, []).append(Path(path))
+    for group, paths in groups.items():
+        lines += [f"### {group}", ""]
+        for path in paths:
+            rel = Path(os.path.relpath(Path(path).resolve(), Path(out).resolve())).as_posix()
+            lines.append(f"- [{path.stem}]({rel})")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
 def index_markdown(
-    tables: Sequence[LeaderboardTable], plots: Sequence[Path], runs: Sequence[dict], out: Path
+    tables: Sequence[LeaderboardTable],
+    plots: Sequence[Path],
+    runs: Sequence[dict],
+    out: Path,
+    recordings: Sequence[Path] = (),
 ) -> str:
-    """The index page: the results folders used, links to every table and every plot."""
+    """The index page: the results folders used, links to every table, plot and recording.
+
+    ``runs`` are shown as given (:func:`leaderboards.paths.shown_run` makes their paths fit to
+    commit).
+    """
     lines = ["# ppfbench leaderboards", "", "## Results folders", ""]
     for run in runs:
         methods = ", ".join((run.get("config") or {}).get("methods", [])) or "?"
@@ -113,7 +165,8 @@ def index_markdown(
     lines += [
         "",
         "Reported rows are the paper's numbers, on the authors' data, which are not public; "
-        "measured rows use data generated here. Each table's note says what differs.",
+        "measured rows use data generated here. Each table's note says what differs, and how "
+        "many videos and frames each measured row rests on.",
         "",
         "## Plots",
         "",
@@ -123,16 +176,37 @@ def index_markdown(
     for p in plots:
         rel = Path(p).relative_to(out).as_posix()
         lines += [f"### {Path(p).stem}", "", f"![{Path(p).stem}]({rel})", ""]
-    return "\n".join(lines).rstrip() + "\n"
+    text = "\n".join(lines).rstrip() + "\n\n"
+    return text + recordings_section(recordings, out)
 
 
-def write_leaderboards(results_dirs: list[Path], out: Path) -> list[Path]:
+def link_recordings(out: Path, recordings: Sequence[Path]) -> Path:
+    """Replace the recordings section of ``out/index.md`` (written by
+    :func:`write_leaderboards`) by links to ``recordings``; return the index's path.
+
+    Raises:
+        ValueError: ``out`` holds no index written by :func:`write_leaderboards`.
+    """
+    index = Path(out) / INDEX
+    text = index.read_text(encoding="utf-8") if index.is_file() else ""
+    marker = f"\n{RECORDINGS_HEADING}\n"
+    if marker not in text:
+        raise ValueError(f"{index} is not a leaderboard index (write the leaderboards first).")
+    head = text[: text.rindex(marker) + 1]
+    index.write_text(head + recordings_section(recordings, Path(out)), encoding="utf-8")
+    return index
+
+
+def write_leaderboards(
+    results_dirs: list[Path], out: Path, recordings: Sequence[Path] = ()
+) -> list[Path]:
     """Write every table and plot of the given results folders under ``out``.
 
     Args:
         results_dirs: results folders (``ppfbench evaluate --out``); one method on one dataset
             may come from one folder only.
         out: the leaderboard folder (made if missing; files in it are replaced).
+        recordings: ``.rrd`` files to link from the index (see :func:`link_recordings`).
 
     Returns:
         The written files: tables (.md, .csv, .html each), plots, then index.md.
@@ -145,12 +219,13 @@ def write_leaderboards(results_dirs: list[Path], out: Path) -> list[Path]:
         raise ValueError("no results folder was given.")
     out = Path(out)
     summary, per_frame, runs = combine([read_results(d) for d in results_dirs])
+    shown = [shown_run(r) for r in runs]
     tables = build_tables(summary, load_reported())
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for table in tables:
-        written += write_table(table, runs, out)
+        written += write_table(table, shown, out)
     plots = write_plots(per_frame, out / "plots")
-    index = out / "index.md"
-    index.write_text(index_markdown(tables, plots, runs, out), encoding="utf-8")
+    index = out / INDEX
+    index.write_text(index_markdown(tables, plots, shown, out, recordings), encoding="utf-8")
     return written + plots + [index]

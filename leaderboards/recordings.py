@@ -29,7 +29,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
@@ -37,6 +36,7 @@ from scipy.spatial.transform import Rotation
 from datasets.store import Store, StoreError, open_store
 from harness.results_io import method_slug, read_json, read_npz, read_parquet
 from infra.storage import Location
+from leaderboards.worst_videos import inspected_methods, select_worst, worst_of_each
 
 APP_ID = "ppfbench"
 TIMELINE = "frame"
@@ -59,33 +59,6 @@ OTHER_COLOR = (90, 90, 90)
 
 def _part_color(k: int) -> tuple[int, int, int]:
     return PART_PALETTE[k % len(PART_PALETTE)]
-
-
-def select_worst(
-    per_frame: pd.DataFrame, k: int, method: str | None = None
-) -> list[tuple[str, str]]:
-    """The (method, video) pairs of the ``k`` worst videos by mean rotation error.
-
-    The mean is over every scored frame and part of the video. Each video appears once, with
-    the method that did worst on it (two methods with one configuration, such as
-    ``ppf-tracker`` and ``ppf-tracker/kf-dynamic``, would otherwise fill two places). Ties (and
-    NaN means, which come last) are broken by method, then video name, so the answer is
-    deterministic.
-
-    Args:
-        per_frame: a results folder's ``per_frame.parquet``.
-        k: how many pairs; fewer when fewer exist.
-        method: only this method's videos (``None``: all methods together).
-    """
-    if k <= 0 or per_frame.empty:
-        return []
-    rows = per_frame if method is None else per_frame[per_frame["method"] == method]
-    means = rows.groupby(["method", "video"], sort=True)["rot_err_deg"].mean().reset_index()
-    means["_nan"] = means["rot_err_deg"].isna()
-    means["_neg"] = -means["rot_err_deg"].fillna(0.0)
-    means = means.sort_values(["_nan", "_neg", "method", "video"], kind="mergesort")
-    means = means.drop_duplicates("video", keep="first")
-    return [(str(m), str(v)) for m, v in zip(means["method"], means["video"], strict=True)][:k]
 
 
 def recording_name(method: str, video: str) -> str:
@@ -205,12 +178,12 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     pred_poses = npz["poses"]
     pred_extents = npz["extents"]
 
-    attrs = store.videos_by_id([video])[0].attrs
-    parts = list(attrs["parts"])
-    joints = list(attrs["joints"])
-    intr = attrs["intrinsics"]
+    meta = store.video(video)
+    parts = list(meta.parts)
+    joints = list(meta.joints)
+    intr = meta.intrinsics
     part_ents = _entity_names(parts)
-    joint_ents = _entity_names([j["name"] for j in joints])
+    joint_ents = _entity_names([j.name for j in joints])
     obs, gt = store.observations(video), store.ground_truth(video)
     gt_poses, gt_extents, labels_all = gt["poses"][:], gt["extents"][:], gt["part_labels"]
     points_all = obs["points"]
@@ -223,17 +196,17 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     rec = rr.RecordingStream(APP_ID, recording_id=f"{method_slug(method)}__{video}")
     try:
         rec.set_log_time_enabled(False)  # one timeline, "frame": the files do not depend on when
-        rec.save(tmp, default_blueprint=_blueprint(float(attrs.get("fps") or 0) or None))
+        rec.save(tmp, default_blueprint=_blueprint(float(meta.fps or 0) or None))
         rec.send_recording_name(f"{method} on {video}")
 
         rec.log("world", rr.ViewCoordinates.RDF, static=True)
         rec.log(
             "world/camera",
             rr.Pinhole(
-                focal_length=np.array([intr["fx"], intr["fy"]], np.float32),
-                principal_point=np.array([intr["cx"], intr["cy"]], np.float32),
-                width=int(intr["width"]),
-                height=int(intr["height"]),
+                focal_length=np.array([intr.fx, intr.fy], np.float32),
+                principal_point=np.array([intr.cx, intr.cy], np.float32),
+                width=int(intr.width),
+                height=int(intr.height),
                 camera_xyz=rr.ViewCoordinates.RDF,
                 image_plane_distance=0.3,
             ),
@@ -277,9 +250,9 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
                 PRED_COLOR,
             )
             for joint, ent in zip(joints, joint_ents, strict=True):
-                parent = gt_poses[t, int(joint["parent"])]
-                point = parent[:3, :3] @ np.asarray(joint["axis_point"], float) + parent[:3, 3]
-                direction = parent[:3, :3] @ np.asarray(joint["axis_direction"], float)
+                parent = gt_poses[t, int(joint.parent)]
+                point = parent[:3, :3] @ np.asarray(joint.axis_point, float) + parent[:3, 3]
+                direction = parent[:3, :3] @ np.asarray(joint.axis_direction, float)
                 direction = direction / max(np.linalg.norm(direction), 1e-12) * arrow_len
                 rec.log(
                     f"world/joints/{ent}",
@@ -287,7 +260,7 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
                         origins=np.asarray([point - direction / 2], np.float32),
                         vectors=np.asarray([direction], np.float32),
                         colors=[JOINT_COLOR],
-                        labels=[f"{joint['name']} ({joint['type']})"],
+                        labels=[f"{joint.name} ({joint.type})"],
                         radii=[0.003],
                     ),
                 )
@@ -355,6 +328,32 @@ def inspect(
                 f"{', '.join(known[:10]) or 'no video'}{' ...' if len(known) > 10 else ''}"
             )
         pairs = [(m, video) for m in chosen if have[m]]
+    return [record_video(results, m, v, out) for m, v in pairs]
+
+
+def record_worst_of_each(
+    results: Path, out: Path, worst: int = 2, methods: tuple[str, ...] | None = None
+) -> list[Path]:
+    """Record the ``worst`` videos (by mean rotation error) of each method; return the paths.
+
+    Args:
+        results: a results folder.
+        out: where the ``.rrd`` files go.
+        worst: videos per method.
+        methods: in recording order; ``None``: :func:`~leaderboards.worst_videos.inspected_methods`
+            (the full configuration of each tracker in the methods table, PPF-Tracker first).
+            Methods without scored videos in the folder are skipped.
+
+    Raises:
+        ValueError: ``results`` is not a results folder, or ``worst`` is below 1.
+    """
+    results, out = Location.of(results), Path(out)
+    _check_results(results)
+    if worst < 1:
+        raise ValueError("--worst must be at least 1")
+    per_frame = read_parquet(results / "per_frame.parquet")
+    chosen = inspected_methods() if methods is None else methods
+    pairs = worst_of_each(per_frame, chosen, worst)
     return [record_video(results, m, v, out) for m, v in pairs]
 
 

@@ -158,7 +158,7 @@ class TrainingError(ValueError):
 def _category_videos(store, category: str, split: str | None):
     videos = store.videos(split=split, category=category)
     if not videos:
-        cats = sorted({v.attrs["category"] for v in store.videos(split=split)})
+        cats = sorted({v.category for v in store.videos(split=split)})
         raise TrainingError(
             f"the store has no {'training ' if split else ''}videos of {category!r}; "
             f"it has {', '.join(cats) or 'none'}"
@@ -182,12 +182,10 @@ def load_training_data(store, category: str, cfg: TrainConfig) -> TrainingData:
         raise TrainingError(f"unknown training source {cfg.source!r}; known: stream, store")
     videos = _category_videos(store, category, "train")
     part_names = _part_names(videos)
-    instances = sorted({v.attrs["instance_id"] for v in videos})
+    instances = sorted({v.instance_id for v in videos})
     if len(instances) > cfg.validation_instances:
         held = {
-            v.video_id
-            for v in videos
-            if v.attrs["instance_id"] in instances[-cfg.validation_instances :]
+            v.video_id for v in videos if v.instance_id in instances[-cfg.validation_instances :]
         }
     elif len(videos) > cfg.validation_instances:  # one instance (the robot): hold out videos
         held = {v.video_id for v in videos[-cfg.validation_instances :]}
@@ -198,7 +196,7 @@ def load_training_data(store, category: str, cfg: TrainConfig) -> TrainingData:
         obs, gt = store.observations(v.video_id), store.ground_truth(v.video_id)
         frames = np.unique(np.linspace(0, v.n_frames - 1, cfg.frames_per_video).round().astype(int))
         drawn = DrawnFrames(
-            v.attrs["instance_id"],
+            v.instance_id,
             tuple(v.parts),
             *(
                 np.asarray(group[name].get_orthogonal_selection((frames,)))

@@ -118,7 +118,7 @@ def _track_one(args: tuple[str, str, str]) -> dict:
     step_ns = []
     for info in store.videos(split="test"):
         result = run_episode(make_tracker(method), store, info.video_id)
-        step_ns.append((info.attrs["category"], result.step_ns[1:]))
+        step_ns.append((info.category, result.step_ns[1:]))
     by_category = {}
     for category in sorted({c for c, _ in step_ns}):
         ns = np.concatenate([s for c, s in step_ns if c == category])

@@ -9,22 +9,81 @@ from __future__ import annotations
 import sys
 import warnings
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
+from typer.core import TyperCommand, TyperGroup
 
 warnings.filterwarnings("ignore", message="Failed to find system libvulkan")
 
-app = typer.Typer(
+
+class _FlagsShownAsFlags:
+    """typer 0.29's rich help prints a value type after every option, flags included
+    (``--overwrite <bool>``, ``--help <bool>``); an empty metavar leaves a flag bare."""
+
+    def get_params(self, ctx: typer.Context) -> list[Any]:
+        params = super().get_params(ctx)  # type: ignore[misc]
+        for param in params:
+            if getattr(param, "is_flag", False) and param.metavar is None:
+                param.metavar = ""
+        return params
+
+
+class _Command(_FlagsShownAsFlags, TyperCommand):
+    pass
+
+
+class _Group(_FlagsShownAsFlags, TyperGroup):
+    pass
+
+
+class _Typer(typer.Typer):
+    """A Typer whose groups and commands show flags as flags."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(cls=_Group, **kwargs)
+
+    def command(self, name: str | None = None, **kwargs: Any):  # type: ignore[override]
+        return super().command(name, cls=kwargs.pop("cls", None) or _Command, **kwargs)
+
+
+app = _Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     help="ppfbench: a benchmark for category-level articulated object pose tracking.",
 )
-generate_app = typer.Typer(no_args_is_help=True, help="Generate a dataset as a Zarr store.")
+generate_app = _Typer(no_args_is_help=True, help="Generate a dataset as a Zarr store.")
 app.add_typer(generate_app, name="generate")
-import_app = typer.Typer(no_args_is_help=True, help="Convert real annotated data into a store.")
+import_app = _Typer(no_args_is_help=True, help="Convert real annotated data into a store.")
 app.add_typer(import_app, name="import")
+
+
+def _package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ppfbench")
+    except PackageNotFoundError:
+        fail("ppfbench is not installed (pip install -e .), so it has no version")
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"ppfbench {_package_version()}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", is_eager=True, callback=_print_version, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    pass
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -100,7 +159,10 @@ _Executor = Annotated[str, typer.Option("--executor", help="local (a process poo
 _Address = Annotated[
     str | None, typer.Option(help="An existing Ray cluster (with --executor ray).")
 ]
-_Overwrite = Annotated[bool, typer.Option(help="Replace an existing store.")]
+_Overwrite = Annotated[
+    bool, typer.Option("--overwrite", help="Replace an existing store (default: resume it).")
+]
+_Store = Annotated[str, typer.Argument(metavar="STORE", help="The store (path or URL).")]
 
 
 @generate_app.command("pm-videos")
@@ -196,8 +258,10 @@ def generate_reart_videos(
     address: _Address = None,
     overwrite: _Overwrite = False,
 ) -> None:
-    """Generate ReArt-Videos: small everyday objects with a consumer depth sensor's noise,
-    a table with clutter, and a hand-held camera."""
+    """Generate ReArt-Videos: small objects, a consumer depth sensor's noise, a hand-held camera.
+
+    Five families of small everyday objects at real scale on a table with clutter, seen by a
+    hand-held camera through a consumer depth camera's noise model."""
     overrides: dict = {"seed": seed}
     if categories:
         overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
@@ -217,7 +281,10 @@ def generate_robotarm_videos(
     ] = None,
     merge_joints: Annotated[
         str | None,
-        typer.Option(help="Comma-separated joints merged into their parent (e.g. fingers)."),
+        typer.Option(
+            help="With --urdf: comma-separated joints merged into their parent (e.g. fingers; "
+            "the Panda's are merged by default)."
+        ),
     ] = None,
     category: Annotated[str | None, typer.Option(help="Name of the robot (with --urdf).")] = None,
     workers: _Workers = 2,
@@ -246,7 +313,9 @@ def import_reart_command(
     out: Annotated[Path, typer.Option(help="The store to write.")],
     n_points: Annotated[int, typer.Option(help="Points per frame.")] = 3072,
     seed: Annotated[int, typer.Option(help="Point sampling seed.")] = 0,
-    overwrite: _Overwrite = False,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace an existing store (default: refuse).")
+    ] = False,
 ) -> None:
     """Import real ReArt / AKB-48 style data (per-frame JSON, depth PNGs, urdf_metas.json)."""
     from datasets.import_reart import ReartImportError, import_reart
@@ -259,7 +328,7 @@ def import_reart_command(
 
 
 @app.command()
-def validate(store: Annotated[str, typer.Argument(help="The store (path or URL).")]) -> None:
+def validate(store: _Store) -> None:
     """Check a store's schema version, groups, shapes and dtypes; exit 0 if valid, 2 if not."""
     from datasets.store import StoreError, open_store
 
@@ -274,16 +343,25 @@ def validate(store: Annotated[str, typer.Argument(help="The store (path or URL).
 
 
 @app.command()
-def info(store: Annotated[str, typer.Argument(help="The store (path or URL).")]) -> None:
-    """Summarise a store: categories, instances, videos, frames, parts, splits, size on disk."""
+def info(store: _Store) -> None:
+    """Summarise a store: state (how many videos are missing), size, contents per category.
+
+    Per category and split: the instances with videos, videos, frames, the instances the split
+    assigns (in split) and the part names. An incomplete store (an interrupted generate) is
+    summarised from the videos written so far; a complete one is validated first."""
     from datasets.store import StoreError, open_store
     from datasets.store_info import summarise
 
     try:
-        s = open_store(store, require_complete=False)
+        s = open_store(store, require_complete=False, check_videos=False)
+        if s.attrs.get("complete"):
+            s = open_store(store)  # a complete store must hold every planned video, whole
+        text = summarise(s)
     except StoreError as exc:
         fail(str(exc))
-    typer.echo(summarise(s))
+    except (KeyError, TypeError, ValueError) as exc:  # a written video with damaged attributes
+        fail(f"{store} cannot be summarised ({type(exc).__name__}: {exc}); run ppfbench validate")
+    typer.echo(text)
 
 
 @app.command()
@@ -291,19 +369,39 @@ def bench(
     out: Annotated[Path, typer.Option(help="Where to write the JSON figures.")] = Path(
         "reports/bench"
     ),
-    frames: Annotated[int, typer.Option(help="Frames per benchmark video (paper: 100).")] = 100,
-    workers: Annotated[int, typer.Option(help="Worker processes for the throughput run.")] = 2,
+    frames: Annotated[
+        int, typer.Option(help="Frames per video of every benchmark (paper: 100).")
+    ] = 100,
+    workers: Annotated[
+        int,
+        typer.Option(
+            help="Worker processes of the generation benchmark (the executor comparison always "
+            "runs 1 and 2 local workers and a 2-CPU Ray cluster)."
+        ),
+    ] = 2,
 ) -> None:
-    """Measure generation throughput (frames per second per category) on this machine."""
+    """Measure this machine: generation, metrics, trackers, executors; print and write JSON.
+
+    Generation: frames per second per dataset and category (--workers processes). Metrics: every
+    error function on 100,000 frame-parts. Trackers: each method of the bench group on two
+    PM-Videos test videos per category, median and p95 ms per step and peak memory, with
+    PPF-Tracker's ratio to icp and its speed targets. Executors: generation and icp evaluation
+    throughput of the local pool (1 and 2 workers) and of a local Ray cluster with 2 CPUs.
+    The figures go to OUT/bench.json. Takes several minutes (about 8 on 2 cores)."""
     from ppfbench.bench import run_bench
 
+    if frames < 2:
+        fail("--frames must be at least 2")
+    if workers < 1:
+        fail("--workers must be at least 1")
     run_bench(out, frames=frames, workers=workers)
 
 
 @app.command()
 def methods() -> None:
-    """List every method by name (ours and installed plugins) with what it is; a dagger marks a
-    method given privileged inputs."""
+    """List every method by name (ours and installed plugins) with what it is.
+
+    A dagger marks a method given privileged inputs, and names them."""
     from trackers.methods import available, make_tracker, method_spec
 
     for name in available():
@@ -319,12 +417,17 @@ def evaluate(
     data: Annotated[str, typer.Option(help="The store to evaluate on (path or URL).")],
     methods: Annotated[str, typer.Option(help="Comma-separated method names.")],
     out: Annotated[str, typer.Option(help="The results folder (path or URL).")],
-    split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
+    split: Annotated[str, typer.Option(help="test or train.")] = "test",
     frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
-    overwrite: Annotated[bool, typer.Option(help="Replace an existing results folder.")] = False,
+    overwrite: Annotated[
+        bool,
+        typer.Option(
+            "--overwrite", help="Replace an existing results folder (default: resume it)."
+        ),
+    ] = False,
     checkpoints: Annotated[
         str | None,
         typer.Option(help="PPF-Tracker's checkpoint folder (DATASET/CATEGORY.pt; default: ours)."),
@@ -377,7 +480,10 @@ def evaluate(
         "median_ms",
     ]
     typer.echo(summary[cols].to_string(index=False, float_format=lambda x: f"{x:.3f}"))
-    typer.echo(f"results in {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
+    typer.echo(
+        f"results in {out} (per_frame.parquet, summary.csv, failures.csv, run.json, "
+        "config.json, videos/; see docs/RESULTS.md)"
+    )
 
 
 @app.command()
@@ -418,8 +524,10 @@ def train(
     seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
 ) -> None:
-    """Train PPF-Tracker's network for one category on a store's train split; the checkpoint,
-    its validation curve (PNG) and its manifest entry are saved at every validation point."""
+    """Train PPF-Tracker's network for one category on a store's train split.
+
+    The checkpoint, its validation curve (PNG) and its manifest entry are saved at every
+    validation point; the test split is never read."""
     from datasets.store import StoreError, open_store
     from infra.machine import machine_line
     from infra.provenance import git_revision
@@ -481,7 +589,10 @@ def train(
 
 @app.command()
 def leaderboard(
-    results: Annotated[list[str], typer.Argument(help="One or more results folders.")],
+    results: Annotated[
+        list[str],
+        typer.Argument(metavar="RESULTS", help="One or more results folders (paths or URLs)."),
+    ],
     out: Annotated[Path, typer.Option(help="Where the tables and plots go.")],
 ) -> None:
     """Tables in the paper's layouts beside its reported numbers, with plots."""
@@ -497,13 +608,21 @@ def leaderboard(
 
 @app.command()
 def inspect(
-    results: Annotated[str, typer.Argument(help="A results folder (path or URL).")],
+    results: Annotated[
+        str, typer.Argument(metavar="RESULTS", help="A results folder (path or URL).")
+    ],
     out: Annotated[Path, typer.Option(help="Where the .rrd recordings go.")],
-    worst: Annotated[int, typer.Option(help="Record the K worst videos by rotation error.")] = 3,
-    video: Annotated[str | None, typer.Option(help="Record this video instead.")] = None,
+    worst: Annotated[
+        int, typer.Option(help="Record the K worst (method, video) pairs by mean rotation error.")
+    ] = 3,
+    video: Annotated[
+        str | None, typer.Option(help="Record this video instead (for every method that has it).")
+    ] = None,
     method: Annotated[str | None, typer.Option(help="Only this method.")] = None,
 ) -> None:
-    """Rerun recordings of failures: point cloud, true and predicted boxes, joint axes, errors."""
+    """Rerun recordings of failures: point cloud, true and predicted boxes, joint axes, errors.
+
+    Prints each recording with the command that opens it in the rerun viewer."""
     from leaderboards.recordings import inspect as record
 
     try:
@@ -511,7 +630,22 @@ def inspect(
     except (ValueError, FileNotFoundError) as exc:
         fail(str(exc))
     for path in written:
-        typer.echo(f"{path}  (open with: rerun {path})")
+        typer.echo(f"{path}  (open with: {_rerun_command(path)})")
+
+
+def _rerun_command(recording: Path) -> str:
+    """The command that opens a recording: the rerun viewer installed beside the running Python
+    (``.venv/bin/rerun`` in this repository), relative to the working directory when inside it;
+    plain ``rerun`` (found on PATH) where there is none."""
+    import shlex
+
+    viewer = Path(sys.executable).parent / "rerun"
+    if not viewer.is_file():
+        return shlex.join(["rerun", str(recording)])
+    here = Path.cwd()
+    if viewer.is_absolute() and viewer.is_relative_to(here):
+        viewer = viewer.relative_to(here)
+    return shlex.join([str(viewer), str(recording)])
 
 
 @app.command()
@@ -521,20 +655,29 @@ def reproduce(
         "data"
     ),
     out: Annotated[
-        Path | None, typer.Option(help="Leaderboards (default leaderboards/PROFILE).")
+        Path | None, typer.Option(help="Where the leaderboards go (default reports/PROFILE).")
     ] = None,
     overwrite: Annotated[
-        bool, typer.Option(help="Remake the stores and results instead of resuming them.")
+        bool,
+        typer.Option("--overwrite", help="Remake the stores and results instead of resuming them."),
     ] = False,
     retrain: Annotated[
-        bool, typer.Option(help="Train every PPF-Tracker checkpoint instead of the committed.")
+        bool,
+        typer.Option(
+            "--retrain",
+            help="Train every PPF-Tracker checkpoint (into DATA/PROFILE/checkpoints) instead of "
+            "using the committed ones.",
+        ),
     ] = False,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
 ) -> None:
-    """The main job: generate the three datasets, make sure PPF-Tracker has its checkpoints,
-    evaluate every method, write the leaderboards and rerun recordings."""
+    """The main job: generate, train what is missing, evaluate, leaderboards, recordings.
+
+    Generates the three datasets, makes sure PPF-Tracker has its checkpoints, evaluates every
+    method of the reproduce group on every test split, writes the leaderboards and records the
+    3 worst videos per dataset; an interrupted run resumes."""
     from datasets.generate import GenerationError
     from datasets.store import StoreError
     from harness.runner import EvaluationError

@@ -7,7 +7,9 @@ Stages:
    ``DATA/PROFILE/checkpoints``;
 3. evaluate every method of the methods table's ``reproduce`` group on every test split;
 4. write the leaderboards (Tables 1-4 layouts, the ablation table, plots);
-5. record the 3 worst videos per dataset for the rerun viewer.
+5. record, for the rerun viewer, the 2 worst videos per dataset of each method a user is likely
+   to inspect (the full configuration of each tracker in the methods table, PPF-Tracker first),
+   and link them from the leaderboards' index.md.
 """
 
 from __future__ import annotations
@@ -17,18 +19,20 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from datasets.config import profile_config
+from datasets.config import DATASETS, profile_config
 from datasets.generate import generate
 from datasets.store import open_store
 from datasets.store_info import summarise
 from harness.runner import EvalConfig, evaluate
-from leaderboards.build import write_leaderboards
-from leaderboards.recordings import inspect
+from leaderboards.build import link_recordings, write_leaderboards
+from leaderboards.recordings import record_worst_of_each
+from leaderboards.worst_videos import inspected_methods
 from ppf_tracker.checkpoint import CHECKPOINT_DIR
 from trackers.methods import methods_in, option_for
 
-DATASETS = ("pm_videos", "reart_videos", "robotarm_videos")
 METHODS = methods_in("reproduce")
+WORST_PER_METHOD = 2
+"""Stage 5 records this many of the worst videos of each inspected method per dataset."""
 
 
 def _categories(profile: str, dataset: str) -> tuple[str, ...]:
@@ -106,10 +110,18 @@ def reproduce(
     for path in write_leaderboards(list(results.values()), boards):
         echo(f"  {path}")
     recordings = root / "recordings"
-    stage(5, f"rerun recordings of the 3 worst videos per dataset -> {recordings}")
+    inspected = inspected_methods()
+    stage(
+        5,
+        f"rerun recordings of the {WORST_PER_METHOD} worst videos of each of "
+        f"{', '.join(inspected)} per dataset -> {recordings}, linked from {boards / 'index.md'}",
+    )
+    recorded = []
     for ds in DATASETS:
-        for path in inspect(results[ds], recordings / ds, worst=3):
+        for path in record_worst_of_each(results[ds], recordings / ds, WORST_PER_METHOD, inspected):
             echo(f"  {path}")
+            recorded.append(path)
+    echo(f"  {link_recordings(boards, recorded)}")
     echo(f"done in {time.perf_counter() - t0:.0f} s")
 
 

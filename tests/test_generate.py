@@ -37,10 +37,10 @@ def test_store_validates_and_has_the_documented_arrays(tiny_store):
     store = open_store(tiny_store)
     assert store.attrs["dataset"] == "pm_videos"
     assert len(store.video_ids) == 4
-    assert {v.attrs["split"] for v in store.videos()} == {"train", "test"}
+    assert {v.split for v in store.videos()} == {"train", "test"}
     vid = store.videos(category="drawer")[0]
-    assert vid.parts == ["body", "drawer_0", "drawer_1", "drawer_2"]
-    assert [j["type"] for j in vid.attrs["joints"]] == ["prismatic"] * 3
+    assert vid.parts == ("body", "drawer_0", "drawer_1", "drawer_2")
+    assert [j.type for j in vid.joints] == ["prismatic"] * 3
     obs = store.observations(vid.video_id)
     assert obs["points"].shape == (6, 512, 3) and obs["points"].dtype == np.float32
     assert obs["depth"].shape == (6, 480, 640)
@@ -73,9 +73,9 @@ def test_observations_agree_with_depth_and_mask(tiny_store):
     np.testing.assert_array_equal(mask, (ids >= 0) & (ids < len(info.parts)))
     depth = store.depth_m(info.video_id, 2)
     pts = obs["points"][2]
-    intr = info.attrs["intrinsics"]
-    u = np.floor(pts[:, 0] / pts[:, 2] * intr["fx"] + intr["cx"]).astype(int)
-    v = np.floor(pts[:, 1] / pts[:, 2] * intr["fy"] + intr["cy"]).astype(int)
+    intr = info.intrinsics
+    u = np.floor(pts[:, 0] / pts[:, 2] * intr.fx + intr.cx).astype(int)
+    v = np.floor(pts[:, 1] / pts[:, 2] * intr.fy + intr.cy).astype(int)
     assert mask[v, u].all()
     np.testing.assert_allclose(depth[v, u], pts[:, 2], atol=1e-4)  # 0.1 mm storage unit
 
@@ -175,9 +175,9 @@ def test_a_real_partnet_directory_goes_through_the_same_pipeline(tmp_path):
     )
     generate(cfg, tmp_path / "pm.zarr")
     store = open_store(tmp_path / "pm.zarr")
-    assert sorted(v.attrs["instance_id"] for v in store.videos()) == ["9001", "9002"]
+    assert sorted(v.instance_id for v in store.videos()) == ["9001", "9002"]
     info = store.videos()[0]
-    assert info.parts == ["body", "door", "drawer"]
+    assert info.parts == ("body", "door", "drawer")
     assert not (tmp_path / "pm.zarr" / "objects").exists()  # real models are read in place
     labels = store.ground_truth(info.video_id)["part_labels"][:]
     assert set(np.unique(labels)) <= {0, 1, 2}

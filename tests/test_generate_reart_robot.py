@@ -35,9 +35,9 @@ def test_reart_store_validates_with_clutter_in_the_crop_and_a_noisy_sensor(reart
     store = open_store(out)
     assert store.attrs["dataset"] == "reart_videos"
     info = store.videos(category="cutter")[0]
-    assert info.parts == ["handle", "blade"]
-    assert [j["type"] for j in info.attrs["joints"]] == ["prismatic"]
-    assert info.attrs["sensor_noise"] and info.attrs["distractors"] == 3
+    assert info.parts == ("handle", "blade")
+    assert [j.type for j in info.joints] == ["prismatic"]
+    assert info.extra["sensor_noise"] and info.extra["distractors"] == 3
     labels = np.concatenate(
         [store.ground_truth(v.video_id)["part_labels"][:].ravel() for v in store.videos()]
     )
@@ -88,9 +88,9 @@ def test_robotarm_store_one_robot_in_both_splits_with_different_videos(tmp_path)
     generate(cfg, tmp_path / "robot.zarr")
     store = open_store(tmp_path / "robot.zarr")
     train, test = store.videos(split="train"), store.videos(split="test")
-    assert train[0].attrs["instance_id"] == test[0].attrs["instance_id"] == "panda_v2"
-    assert train[0].attrs["video_index"] != test[0].attrs["video_index"]
-    assert len(train[0].parts) == 8 and len(train[0].attrs["joints"]) == 7
+    assert train[0].instance_id == test[0].instance_id == "panda_v2"
+    assert train[0].video_index != test[0].video_index
+    assert len(train[0].parts) == 8 and len(train[0].joints) == 7
     q_train = store.ground_truth(train[0].video_id)["joint_states"][:]
     q_test = store.ground_truth(test[0].video_id)["joint_states"][:]
     assert not np.allclose(q_train, q_test)

@@ -16,7 +16,8 @@ import pytest
 from PIL import Image
 from scipy.spatial.transform import Rotation
 
-from datasets.import_reart import ReartImportError, _fill_polygon, import_reart
+from datasets.import_reart import ReartImportError, import_reart
+from datasets.reart_observations import fill_polygon
 from datasets.store import open_store
 from geometry.joints import joint_motion
 from geometry.rigid import apply, from_urdf_origin, invert, make_pose
@@ -179,10 +180,10 @@ def reart_root(tmp_path) -> Path:
 
 def test_polygon_fill_counts_pixel_centres():
     square = np.array([[1.0, 1.0], [4.0, 1.0], [4.0, 4.0], [1.0, 4.0]])
-    mask = _fill_polygon(square, 8, 8)
+    mask = fill_polygon(square, 8, 8)
     assert mask.sum() == 9 and mask[1:4, 1:4].all()
     triangle = np.array([[0.5, 0.5], [6.5, 0.5], [0.5, 6.5]])
-    assert _fill_polygon(triangle, 8, 8).sum() == 15  # centres with u, v >= 1 and u + v < 7
+    assert fill_polygon(triangle, 8, 8).sum() == 15  # centres with u, v >= 1 and u + v < 7
 
 
 def test_import_recovers_poses_extents_and_joint_states(reart_root, tmp_path):
@@ -197,7 +198,7 @@ def test_import_recovers_poses_extents_and_joint_states(reart_root, tmp_path):
 
     for vid, seq in zip(summary["videos"], SEQUENCES, strict=True):
         truth = _truth(seq)
-        attrs = store.videos_by_id([vid])[0].attrs
+        attrs = store.video(vid).to_attrs()
         obs, gt = store.observations(vid), store.ground_truth(vid)
         assert attrs["parts"] == ["base", "lid"] and attrs["renderer"] == "real (imported)"
         assert attrs["intrinsics"]["cx"] == CX + 0.5 and attrs["intrinsics"]["cy"] == CY + 0.5
@@ -319,7 +320,7 @@ def test_prismatic_joint_fixed_link_and_intrinsics_file(tmp_path):
     import_reart(root, out, n_points=128)
     store = open_store(out)
     (vid,) = store.video_ids
-    attrs, gt = store.videos_by_id([vid])[0].attrs, store.ground_truth(vid)
+    attrs, gt = store.video(vid).to_attrs(), store.ground_truth(vid)
     assert attrs["category"] == "slide" and attrs["parts"] == ["base", "lid"]
     assert attrs["intrinsics"]["cx"] == CX + 0.5
     (joint,) = attrs["joints"]

@@ -5,30 +5,38 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
 
-from leaderboards.build import write_leaderboards
-from leaderboards.plots import accuracy_curve, drift_curves
-from leaderboards.reported import load_reported
-from leaderboards.tables import (
-    DASH,
-    SOURCE_MEASURED,
-    SOURCE_REPORTED,
-    format_number,
-    table1,
-    table2,
-    table4,
-    table_note,
+from leaderboards.build import link_recordings, write_leaderboards
+from leaderboards.formatting import DASH, format_number, format_sample
+from leaderboards.notes import table_note
+from leaderboards.paths import shown_command, shown_path
+from leaderboards.plot_layout import figure_size
+from leaderboards.plot_styles import coinciding_methods, method_styles
+from leaderboards.plots import (
+    ERRORS,
+    accuracy_curve,
+    accuracy_figure,
+    drift_curves,
+    drift_figure,
+    error_distributions_figure,
 )
+from leaderboards.reported import load_reported
+from leaderboards.rows import SOURCE_MEASURED, SOURCE_REPORTED
+from leaderboards.tables import table1, table2, table4
+from leaderboards.worst_videos import inspected_methods, worst_of_each
+from trackers.methods import METHODS, MethodSpec
 
 ROT = "Rotation error (°)"
-TRANS = "Translation error (m)"
+TRANS = "Translation error (cm)"
 IOU = "3D IoU (%)"
 PAPER_MS = "Time, paper (ms/frame, RTX 4090)"
 HERE_MS = "Time, here (ms/frame, median, our machine)"
 FAILED = "Failed videos (n/N)"
+SAMPLE = "Sample (videos × scored frames/video)"
 
 MACHINE = {
     "cpu": "Test CPU 9000",
@@ -153,7 +161,7 @@ def test_measured_cells_are_joined_in_part_order(summary, reported):
     icp = _row(t, "laptop", "icp")
     assert icp["Source"] == SOURCE_MEASURED
     assert icp[ROT] == "1.2, 4.6"
-    assert icp[TRANS] == "0.012, 0.046"
+    assert icp[TRANS] == "1.2, 4.6"  # cm
     assert icp[IOU] == f"45.7, {DASH}"
     assert icp["5°5cm accuracy (%)"] == "50.0, 50.0"
     assert icp["Lost, any part (% of videos)"] == "50"
@@ -167,7 +175,7 @@ def test_reported_rows_carry_the_papers_values(summary, reported):
     ppf = _row(t, "laptop", "PPF-Tracker — reported (paper)")
     assert ppf["Source"] == SOURCE_REPORTED
     assert ppf[ROT] == "3.7, 4.5"
-    assert ppf[TRANS] == "0.043, 0.055"
+    assert ppf[TRANS] == "4.3, 5.5"  # the paper's metres, shown in cm
     assert ppf[IOU] == "68.5, 49.6"
     assert ppf[PAPER_MS] == "70"
     assert ppf[HERE_MS] == DASH and ppf[FAILED] == DASH
@@ -238,7 +246,8 @@ def test_table2_works_with_any_subset_of_ablations(reported):
 def test_table4_has_seven_parts_from_the_paper(reported):
     t = table4(pd.DataFrame(columns=["dataset", "category", "method"]), reported)
     assert t.display[ROT].tolist() == ["0.08, 0.75, 2.26, 9.73, 13.55, 17.80, 19.43"]
-    assert t.display[TRANS].tolist() == ["0.002, 0.016, 0.022, 0.068, 0.070, 0.127, 0.155"]
+    assert t.display[TRANS].tolist() == ["0.2, 1.6, 2.2, 6.8, 7.0, 12.7, 15.5"]
+    assert "7 links" in t.title
 
 
 def test_time_format_keeps_small_and_large_values_readable():
@@ -308,3 +317,226 @@ def test_a_method_that_failed_every_video_still_gets_a_row(results_dir, tmp_path
     md = (tmp_path / "lb" / "table1.md").read_text(encoding="utf-8")
     row = next(line for line in md.splitlines() if line.startswith("| broken |"))
     assert "| 2/2 |" in row and f"| {DASH} |" in row
+
+
+# ---------------------------------------------------------------- table 4: 7 vs 8 links
+
+PANDA = [f"panda_link{k}" for k in range(8)]
+
+
+def _robot_summary() -> pd.DataFrame:
+    rows = [
+        _summary_row("icp", False, "panda", k, name, 10.0 + k, 0.01 * (k + 1), np.nan)
+        | {"dataset": "robotarm_videos"}
+        for k, name in enumerate(PANDA)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_table4_lines_the_papers_seven_links_up_with_our_eight(reported):
+    t = table4(_robot_summary(), reported)
+    assert "7 links" in t.title and "8" in t.title and "(7 parts)" not in t.title
+    paper = _row(t, "robot_arm", "PPF-Tracker — reported (paper)")
+    ours = _row(t, "robot_arm", "icp")
+    for column in (ROT, TRANS):
+        assert len(paper[column].split(", ")) == len(ours[column].split(", ")) == 8
+    assert paper[ROT] == f"{DASH}, 0.08, 0.75, 2.26, 9.73, 13.55, 17.80, 19.43"
+    assert paper[TRANS].startswith(f"{DASH}, 0.2, 1.6")
+    # in the long form the paper's values sit under our links 1-7
+    rep = t.cells[(t.cells["source"] == SOURCE_REPORTED) & (t.cells["metric"] == "rot_err_deg")]
+    assert rep["part"].tolist() == list(range(1, 8))
+    assert any("panda_link0" in n and "not in the paper" in n for n in t.notes)
+
+
+# ---------------------------------------------------------------- sample size
+
+
+def test_format_sample_says_videos_times_scored_frames():
+    assert format_sample(2, 58) == "2 × 29"  # a quick-profile category: 2 videos of 30 frames
+    assert format_sample(3, 296) == "3 × 98.7"
+    assert format_sample(0, 0) == "0 × 0"
+    assert format_sample(float("nan"), 4) == DASH
+
+
+def test_every_measured_row_and_the_note_state_the_sample(summary, reported):
+    t = table1(summary, reported)
+    assert _row(t, "laptop", "icp")[SAMPLE] == "1 × 4"  # 2 videos, 1 failed, 4 scored frames
+    assert _row(t, "laptop", "oracle†")[SAMPLE] == "2 × 2"
+    assert _row(t, "laptop", "PPF-Tracker — reported (paper)")[SAMPLE] == DASH
+    note = table_note(t, [])
+    assert "Sample size" in note and "laptop: 1 × 4 or 2 × 2" in note
+    counts = t.cells[(t.cells["method"] == "icp") & t.cells["metric"].str.startswith("n_")]
+    assert dict(zip(counts["metric"], counts["value"], strict=True)) == {
+        "n_failed_videos": 1.0, "n_videos": 2.0, "n_ok_videos": 1.0, "n_scored_frames": 4.0,
+    }  # fmt: skip
+
+
+# ---------------------------------------------------------------- units
+
+
+def test_translation_is_shown_in_cm_in_tables_and_plots_and_kept_in_metres_in_the_csv(
+    summary, reported
+):
+    for build in (table1, table2, table4):
+        headers = [c for c in build(summary, reported).display.columns if "Translation" in c]
+        assert headers == ["Translation error (cm)"]
+    cells = table1(summary, reported).cells
+    icp = cells[(cells["method"] == "icp") & (cells["metric"] == "trans_err_m")]
+    assert icp.sort_values("part")["value"].tolist() == [0.0123, 0.0456]
+    assert set(icp["unit"]) == {"m"}
+    assert dict(ERRORS)["trans_cm"] == "translation error (cm)"
+    assert "20 cm" in table_note(table1(summary, reported), [])
+
+
+# ---------------------------------------------------------------- plots
+
+
+def _robot_per_frame(methods: dict[str, float]) -> pd.DataFrame:
+    """One category, 8 parts; each method's errors scaled by its factor."""
+    rows = []
+    for method, factor in methods.items():
+        for video in ("r0", "r1"):
+            for frame in range(1, 11):
+                for part, name in enumerate(PANDA):
+                    err = factor * (1.0 + 0.1 * frame + part)
+                    rows.append(
+                        {"dataset": "robotarm_videos", "category": "panda", "video": video,
+                         "method": method, "privileged": False, "frame": frame, "part": part,
+                         "part_name": name, "rot_err_deg": err, "trans_err_m": err / 100.0}
+                    )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _inside(fig, artist) -> bool:
+    box = artist.get_window_extent(fig.canvas.get_renderer())
+    frame = fig.bbox
+    return box.x0 >= frame.x0 - 1 and box.x1 <= frame.x1 + 1 and box.y0 >= frame.y0 - 1
+
+
+def test_a_one_category_dataset_gets_a_wide_figure_with_a_panel_per_part_and_nothing_clipped():
+    per_frame = _robot_per_frame({"ppf-tracker/a-long-ablation-name": 1.0, "icp": 2.0})
+    for draw in (drift_figure, error_distributions_figure, accuracy_figure):
+        fig = draw(per_frame)
+        fig.canvas.draw()
+        visible = [ax for ax in fig.axes if ax.get_visible()]
+        assert len(visible) in (8, 16)  # one panel per link (per error)
+        assert fig.get_size_inches()[0] * 100 >= 4 * 340  # 4 columns of panels, was 340 px
+        assert _inside(fig, fig._suptitle), draw.__name__
+        for legend in fig.legends:
+            assert _inside(fig, legend), draw.__name__
+        plt.close(fig)
+    wide, narrow = figure_size(8, 1, "t"), figure_size(1, 1, "t")
+    assert wide[0] > narrow[0]
+    assert figure_size(1, 1, "a long title " * 10)[0] > narrow[0]
+    assert figure_size(1, 1, "t", ["a-very-long-method-name"] * 4)[0] > narrow[0]
+
+
+def test_methods_with_identical_errors_are_drawn_once_and_named_together():
+    per_frame = _robot_per_frame({"ppf-tracker": 1.0, "ppf-tracker/kf-dynamic": 1.0, "icp": 2.0})
+    assert coinciding_methods(per_frame) == {
+        "ppf-tracker": ["ppf-tracker", "ppf-tracker/kf-dynamic"],
+        "icp": ["icp"],
+    }
+    styles = method_styles(per_frame)
+    assert styles["ppf-tracker"]["label"] == (
+        "ppf-tracker = ppf-tracker/kf-dynamic (identical errors)"
+    )
+    assert styles["ppf-tracker"]["marker"] != styles["icp"]["marker"]
+    fig = accuracy_figure(per_frame)
+    (legend,) = fig.legends
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == ["ppf-tracker = ppf-tracker/kf-dynamic (identical errors)", "icp"]
+    lines = [ax.get_lines() for ax in fig.axes if ax.get_visible()]
+    assert all(len(panel) == 2 for panel in lines)  # one curve per group, not three
+    plt.close(fig)
+    different = per_frame.copy()
+    different.loc[different["method"] == "icp", "rot_err_deg"] = 1.0
+    assert len(coinciding_methods(different)) == 2  # same rotation, other translation: apart
+
+
+# ---------------------------------------------------------------- recordings in the index
+
+
+def test_inspected_methods_come_from_the_methods_table_ppf_tracker_first():
+    chosen = inspected_methods()
+    assert chosen[0] == "ppf-tracker" and "icp" in chosen
+    assert all(name in {spec.name for spec in METHODS} for name in chosen)
+    assert "ppf-tracker/kf-none" not in chosen and "icp-oracle-seg" not in chosen
+    assert "static" not in chosen
+    table = (
+        MethodSpec("mine", "pkg:Mine", "d", groups=("reproduce", "inspect")),
+        MethodSpec("mine/ablation", "pkg:Mine", "d"),
+        MethodSpec("theirs", "pkg:Theirs", "d", groups=("inspect",)),
+        MethodSpec("timed-only", "pkg:Timed", "d", groups=("bench",)),
+    )
+    assert inspected_methods(table) == ("mine", "theirs")
+
+
+def test_worst_of_each_takes_k_videos_per_method_in_the_order_given():
+    per_frame = _robot_per_frame({"ppf-tracker": 1.0, "icp": 2.0})
+    per_frame.loc[per_frame["video"] == "r1", "rot_err_deg"] *= 3.0
+    assert worst_of_each(per_frame, ("ppf-tracker", "absent", "icp"), 1) == [
+        ("ppf-tracker", "r1"),
+        ("icp", "r1"),
+    ]
+    assert worst_of_each(per_frame, ("icp",), 5) == [("icp", "r1"), ("icp", "r0")]
+
+
+def test_the_index_links_recordings_by_relative_paths(results_dir, tmp_path):
+    out = tmp_path / "reports" / "quick"
+    rrd = tmp_path / "data" / "recordings" / "pm_videos" / "ppf-tracker__laptop-0001-00.rrd"
+    rrd.parent.mkdir(parents=True)
+    rrd.write_bytes(b"rrd")
+    write_leaderboards([results_dir], out, recordings=[rrd])
+    index = (out / "index.md").read_text(encoding="utf-8")
+    link = "../../data/recordings/pm_videos/ppf-tracker__laptop-0001-00.rrd"
+    assert f"[ppf-tracker__laptop-0001-00]({link})" in index
+    assert (out / link).resolve() == rrd.resolve()
+    # reproduce records after the tables: the index's section is replaced, the rest kept
+    write_leaderboards([results_dir], out)
+    assert "No recording linked" in (out / "index.md").read_text(encoding="utf-8")
+    link_recordings(out, [rrd])
+    relinked = (out / "index.md").read_text(encoding="utf-8")
+    assert relinked == index and relinked.count("## Recordings") == 1
+    with pytest.raises(ValueError, match="not a leaderboard index"):
+        link_recordings(tmp_path, [rrd])
+
+
+# ---------------------------------------------------------------- paths in committed outputs
+
+
+def test_shown_paths_are_relative_to_the_working_directory_or_just_a_name(tmp_path):
+    assert shown_path(tmp_path / "data" / "pm.zarr", cwd=tmp_path) == "data/pm.zarr"
+    assert shown_path("/somewhere/else/pm.zarr", cwd=tmp_path) == "pm.zarr"
+    assert shown_path("data/pm.zarr", cwd=tmp_path) == "data/pm.zarr"
+    assert shown_path("memory://bucket/pm.zarr", cwd=tmp_path) == "memory://bucket/pm.zarr"
+    command = f"ppfbench evaluate --data {tmp_path}/d/pm.zarr --out=/elsewhere/res --workers 2"
+    assert shown_command(command, cwd=tmp_path) == (
+        "ppfbench evaluate --data d/pm.zarr --out=res --workers 2"
+    )
+
+
+def test_written_notes_and_index_hold_no_absolute_path(tmp_path, monkeypatch, summary):
+    monkeypatch.chdir(tmp_path)
+    folder = tmp_path / "data" / "results" / "pm_videos"
+    folder.mkdir(parents=True)
+    summary.to_csv(folder / "summary.csv", index=False)
+    run = _run_json(["oracle", "icp"])
+    run["config"]["store"] = str(tmp_path / "data" / "pm_videos.zarr")
+    run["command"] = ["ppfbench", "evaluate", "--data", "/elsewhere/stores/pm_videos.zarr"]
+    (folder / "run.json").write_text(json.dumps(run))
+    twin = tmp_path / "data" / "results" / "rebuilt"
+    twin.mkdir()
+    other = pd.read_csv(folder / "summary.csv").assign(method=lambda f: f["method"] + "-2")
+    other.to_csv(twin / "summary.csv", index=False)
+    (twin / "run.json").write_text(json.dumps(_run_json(["oracle-2", "icp-2"])))
+    out = tmp_path / "reports"
+    write_leaderboards([folder, twin], out)
+    for name in ("index.md", "table1.md", "table1.html", "table2.md"):
+        text = (out / name).read_text(encoding="utf-8")
+        assert str(tmp_path) not in text and "/elsewhere" not in text, name
+    note = (out / "table1.md").read_text(encoding="utf-8")
+    assert "`data/results/pm_videos`" in note
+    assert "--data stores/pm_videos.zarr" not in note and "--data pm_videos.zarr" in note
+    assert "--data s.zarr" in note  # the rebuilt command's absolute store: its name only
+    assert "`data/results/pm_videos`" in (out / "index.md").read_text(encoding="utf-8")

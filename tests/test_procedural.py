@@ -1,51 +1,108 @@
-"""Tests of the procedural object families (datasets.procedural)."""
+"""Tests of the procedural object families of both object sets (datasets.procedural, .reart).
+
+The checks every family must pass run over both sets' categories; the PM-Videos sizes and the
+primitives follow. ``tests/test_procedural_reart.py`` holds the ReArt-Videos sizes and motion
+checks, on the helpers defined here.
+"""
 
 from __future__ import annotations
 
 import functools
 import json
 import xml.etree.ElementTree as ET
+from types import ModuleType
 
 import numpy as np
 import pytest
 
+from datasets import procedural
 from datasets.partnet_loader import load_partnet
 from datasets.partnet_writer import write_partnet_dir
-from datasets.procedural import CATEGORIES, N_INSTANCES, make_object
 from datasets.procedural import primitives as P
+from datasets.procedural import reart
 from datasets.spec import ObjectSpec
+from tests.geometry import axis_angle
 
-LINKS = {
-    "laptop": ["base", "lid"],
-    "eyeglasses": ["frame", "left_temple", "right_temple"],
-    "dishwasher": ["body", "door"],
-    "scissors": ["blade_a", "blade_b"],
-    "drawer": ["body", "drawer_0", "drawer_1", "drawer_2"],
+SETS: dict[str, ModuleType] = {"pm": procedural, "reart": reart}
+"""Object set name -> its registry module (CATEGORIES, N_INSTANCES, make_object)."""
+
+CATEGORY_ORDER = {
+    "pm": ["laptop", "eyeglasses", "dishwasher", "scissors", "drawer"],
+    "reart": ["box", "stapler", "cutter", "scissors", "drawer"],
 }
+INSTANCES = {"pm": 50, "reart": 30}
+MAX_TRIANGLES = {"pm": 6000, "reart": 4000}
+LINKS = {
+    "pm": {
+        "laptop": ["base", "lid"],
+        "eyeglasses": ["frame", "left_temple", "right_temple"],
+        "dishwasher": ["body", "door"],
+        "scissors": ["blade_a", "blade_b"],
+        "drawer": ["body", "drawer_0", "drawer_1", "drawer_2"],
+    },
+    "reart": {
+        "box": ["base", "lid"],
+        "stapler": ["base", "arm"],
+        "cutter": ["handle", "blade"],
+        "scissors": ["blade_a", "blade_b"],
+    },
+}
+"""Link names, root first; ReArt-Videos drawers have as many drawers as ``n_drawers``."""
 JOINT_TYPE = {
     "laptop": "revolute",
     "eyeglasses": "revolute",
     "dishwasher": "revolute",
+    "box": "revolute",
+    "stapler": "revolute",
+    "cutter": "prismatic",
     "scissors": "revolute",
     "drawer": "prismatic",
 }
-MAX_TRIANGLES = 6000
+FAMILIES = [(name, category) for name, module in SETS.items() for category in module.CATEGORIES]
+"""Every (object set, category) pair."""
+
+
+def every_family(test):
+    """Run ``test(name, category, ...)`` on every family of both object sets."""
+    ids = [f"{name}-{category}" for name, category in FAMILIES]
+    return pytest.mark.parametrize(("name", "category"), FAMILIES, ids=ids)(test)
 
 
 @functools.cache
-def objects(category: str) -> tuple[ObjectSpec, ...]:
-    return tuple(make_object(category, i) for i in range(N_INSTANCES))
+def objects(name: str, category: str) -> tuple[ObjectSpec, ...]:
+    module = SETS[name]
+    return tuple(module.make_object(category, i) for i in range(module.N_INSTANCES))
 
 
-def rest_vertices(spec: ObjectSpec) -> dict[str, np.ndarray]:
-    """Every link's vertices in the root frame at the rest state (all joints at 0)."""
-    offset = {spec.links[0].name: np.zeros(3)}
-    for joint in spec.joints:
-        offset[joint.child] = offset[joint.parent] + np.asarray(joint.origin_xyz)
-    return {
-        link.name: np.concatenate([np.asarray(m.vertices) for m in link.meshes]) + offset[link.name]
-        for link in spec.links
-    }
+def expected_links(name: str, spec: ObjectSpec) -> list[str]:
+    if spec.category in LINKS[name]:
+        return LINKS[name][spec.category]
+    return ["body"] + [f"drawer_{i}" for i in range(spec.params["n_drawers"])]
+
+
+def link_poses(spec: ObjectSpec, qpos) -> dict[str, np.ndarray]:
+    """Every link's (4, 4) pose in the root frame (hand-written forward kinematics)."""
+    pose = {spec.links[0].name: np.eye(4)}
+    for joint, q in zip(spec.joints, qpos, strict=True):
+        origin, motion = np.eye(4), np.eye(4)
+        origin[:3, 3] = joint.origin_xyz
+        if joint.type == "revolute":
+            motion[:3, :3] = axis_angle(joint.axis, q)
+        else:
+            motion[:3, 3] = q * np.asarray(joint.axis)
+        pose[joint.child] = pose[joint.parent] @ origin @ motion
+    return pose
+
+
+def posed_vertices(spec: ObjectSpec, qpos=None) -> dict[str, np.ndarray]:
+    """Every link's vertices in the root frame (at the rest state unless qpos is given)."""
+    qpos = np.zeros(len(spec.joints)) if qpos is None else qpos
+    pose = link_poses(spec, qpos)
+    out = {}
+    for link in spec.links:
+        v = np.concatenate([np.asarray(m.vertices) for m in link.meshes])
+        out[link.name] = v @ pose[link.name][:3, :3].T + pose[link.name][:3, 3]
+    return out
 
 
 def extents(vertices: np.ndarray) -> np.ndarray:
@@ -53,57 +110,66 @@ def extents(vertices: np.ndarray) -> np.ndarray:
 
 
 def whole(spec: ObjectSpec) -> np.ndarray:
-    return np.concatenate(list(rest_vertices(spec).values()))
+    return np.concatenate(list(posed_vertices(spec).values()))
 
 
 # --------------------------------------------------------------------------- registry
 
 
-def test_registry_names_and_count():
-    assert list(CATEGORIES) == ["laptop", "eyeglasses", "dishwasher", "scissors", "drawer"]
-    assert N_INSTANCES == 50
+@pytest.mark.parametrize("name", list(SETS))
+def test_registry_names_and_count(name):
+    assert list(SETS[name].CATEGORIES) == CATEGORY_ORDER[name]
+    assert SETS[name].N_INSTANCES == INSTANCES[name]
 
 
-def test_unknown_category_raises_with_known_names():
-    with pytest.raises(ValueError, match="unknown category 'toaster'; known: laptop") as info:
-        make_object("toaster", 0)
-    for name in CATEGORIES:
-        assert name in str(info.value)
+@pytest.mark.parametrize(("name", "unknown"), [("pm", "toaster"), ("reart", "laptop")])
+def test_unknown_category_raises_with_known_names(name, unknown):
+    module = SETS[name]
+    first = CATEGORY_ORDER[name][0]
+    with pytest.raises(ValueError, match=f"unknown category '{unknown}'; known: {first}") as info:
+        module.make_object(unknown, 0)
+    for category in module.CATEGORIES:
+        assert category in str(info.value)
 
 
-def test_negative_instance_id_raises():
+@pytest.mark.parametrize("name", list(SETS))
+def test_negative_instance_id_raises(name):
     with pytest.raises(ValueError, match="non-negative"):
-        make_object("laptop", -1)
+        SETS[name].make_object(CATEGORY_ORDER[name][0], -1)
 
 
-# --------------------------------------------------------------------------- every category
+# --------------------------------------------------------------------------- every family
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_names_order_and_joint_types(category):
-    for spec in objects(category):
+@every_family
+def test_names_order_and_joint_types(name, category):
+    for spec in objects(name, category):
+        names = expected_links(name, spec)
         assert spec.category == category
-        assert [link.name for link in spec.links] == LINKS[category]
-        assert [j.child for j in spec.joints] == LINKS[category][1:]
-        assert all(j.parent == LINKS[category][0] for j in spec.joints)
+        assert [link.name for link in spec.links] == names
+        assert [link.semantic for link in spec.links] == names
+        assert [j.child for j in spec.joints] == names[1:]
+        assert all(j.parent == names[0] for j in spec.joints)
         assert all(j.type == JOINT_TYPE[category] for j in spec.joints)
         assert all(j.origin_rpy == (0.0, 0.0, 0.0) for j in spec.joints)
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_instances_are_distinct(category):
-    specs = objects(category)
-    assert [s.instance_id for s in specs] == list(range(N_INSTANCES))
+@every_family
+def test_instances_are_distinct(name, category):
+    specs = objects(name, category)
+    n = SETS[name].N_INSTANCES
+    assert [s.instance_id for s in specs] == list(range(n))
     params = {json.dumps(s.params, sort_keys=True) for s in specs}
-    assert len(params) == N_INSTANCES
+    assert len(params) == n
     shapes = {whole(s).round(9).tobytes() for s in specs}
-    assert len(shapes) == N_INSTANCES
+    assert len(shapes) == n
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_deterministic(category):
-    for i in (0, 7, N_INSTANCES - 1):
-        a, b = make_object(category, i), objects(category)[i]
+@every_family
+def test_deterministic(name, category):
+    module = SETS[name]
+    for i in (0, 7, module.N_INSTANCES - 1):
+        a, b = module.make_object(category, i), objects(name, category)[i]
         assert a.params == b.params
         for la, lb in zip(a.links, b.links, strict=True):
             for ma, mb in zip(la.meshes, lb.meshes, strict=True):
@@ -112,34 +178,34 @@ def test_deterministic(category):
         assert a.joints == b.joints
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_params_are_json_plain(category):
-    for spec in objects(category):
+@every_family
+def test_params_are_json_plain(name, category):
+    for spec in objects(name, category):
         text = json.dumps(spec.params)
         assert json.loads(text) == spec.params
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_rest_state_stands_on_floor_centred(category):
-    for spec in objects(category):
+@every_family
+def test_rest_state_stands_on_floor_centred(name, category):
+    for spec in objects(name, category):
         v = whole(spec)
         assert abs(v[:, 2].min()) < 1e-9
         centre = (v.min(axis=0) + v.max(axis=0)) / 2
         assert np.all(np.abs(centre[:2]) < 1e-9)
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_limits_contain_rest_state(category):
-    for spec in objects(category):
+@every_family
+def test_limits_contain_rest_state(name, category):
+    for spec in objects(name, category):
         for j in spec.joints:
             assert j.lower <= 0.0 < j.upper
             assert j.lower == 0.0
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_mesh_quality(category):
+@every_family
+def test_mesh_quality(name, category):
     counts = []
-    for spec in objects(category):
+    for spec in objects(name, category):
         total = 0
         for link in spec.links:
             assert link.meshes, f"{link.name} has no mesh"
@@ -150,40 +216,55 @@ def test_mesh_quality(category):
                 assert mesh.is_winding_consistent
                 assert mesh.volume > 0  # closed pieces wound outward
         counts.append(total)
-    assert max(counts) <= MAX_TRIANGLES
+    assert max(counts) <= MAX_TRIANGLES[name]
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_every_part_has_several_pieces(category):
-    for spec in objects(category)[:5]:
+@every_family
+def test_every_part_has_several_pieces(name, category):
+    for spec in objects(name, category)[:5]:
         for link in spec.links:
             assert sum(len(m.faces) for m in link.meshes) > 12, link.name
 
 
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_write_partnet_dir(category, tmp_path):
-    spec = objects(category)[3]
+@every_family
+def test_write_partnet_dir(name, category, tmp_path):
+    spec = objects(name, category)[3]
+    names = expected_links(name, spec)
     out = write_partnet_dir(spec, tmp_path / f"{category}_3")
-    for name in ("mobility.urdf", "semantics.txt", "meta.json"):
-        assert (out / name).is_file()
+    for file in ("mobility.urdf", "semantics.txt", "meta.json"):
+        assert (out / file).is_file()
     robot = ET.parse(out / "mobility.urdf").getroot()
     filenames = [m.get("filename") for m in robot.iter("mesh")]
     assert filenames
     assert all((out / f).is_file() for f in filenames)
-    assert [el.get("name") for el in robot.findall("link")] == LINKS[category]
+    assert [el.get("name") for el in robot.findall("link")] == names
     meta = json.loads((out / "meta.json").read_text())
     assert meta["model_cat"] == category
     assert meta["ppfbench_params"] == spec.params
     loaded = load_partnet(out)
-    assert loaded.part_names == LINKS[category]
+    assert loaded.part_names == names
+    np.testing.assert_allclose(loaded.limits[:, 1], [j.upper for j in spec.joints])
 
 
-# --------------------------------------------------------------------------- per category sizes
+@pytest.mark.parametrize("name", list(SETS))
+def test_drawers_slide_out_top_to_bottom(name):
+    for spec in objects(name, "drawer"):
+        heights = [j.origin_xyz[2] for j in spec.joints]
+        assert heights == sorted(heights, reverse=True)  # top to bottom
+        v = posed_vertices(spec)
+        tray_depth = spec.params["tray_depth"]
+        for joint in spec.joints:
+            assert joint.axis == (0.0, 1.0, 0.0)
+            assert tray_depth < extents(v[joint.child])[1]
+            assert 0.6 * tray_depth <= joint.upper <= 0.85 * tray_depth
+
+
+# --------------------------------------------------------------------------- PM-Videos sizes
 
 
 def test_laptop_sizes_and_limits():
-    for spec in objects("laptop"):
-        v = rest_vertices(spec)
+    for spec in objects("pm", "laptop"):
+        v = posed_vertices(spec)
         size = extents(whole(spec))
         assert 0.28 <= size[0] <= 0.40 and 0.19 <= size[1] <= 0.27
         assert 0.012 <= extents(v["base"])[2] <= 0.025
@@ -198,8 +279,8 @@ def test_laptop_sizes_and_limits():
 
 
 def test_eyeglasses_sizes_and_limits():
-    for spec in objects("eyeglasses"):
-        v = rest_vertices(spec)
+    for spec in objects("pm", "eyeglasses"):
+        v = posed_vertices(spec)
         assert 0.12 <= extents(v["frame"])[0] <= 0.15
         for temple in ("left_temple", "right_temple"):
             assert 0.12 <= extents(v[temple])[1] <= 0.15
@@ -212,12 +293,12 @@ def test_eyeglasses_sizes_and_limits():
 
 
 def test_dishwasher_sizes_and_limits():
-    for spec in objects("dishwasher"):
+    for spec in objects("pm", "dishwasher"):
         size = extents(whole(spec))
         assert 0.55 <= size[0] <= 0.65
         assert 0.80 <= size[2] <= 0.90
         assert 0.55 <= size[1] <= 0.65
-        v = rest_vertices(spec)
+        v = posed_vertices(spec)
         assert v["door"][:, 1].mean() > v["body"][:, 1].mean()  # the door at +y
         (joint,) = spec.joints
         assert abs(joint.axis[0]) == 1.0
@@ -225,8 +306,8 @@ def test_dishwasher_sizes_and_limits():
 
 
 def test_scissors_sizes_and_limits():
-    for spec in objects("scissors"):
-        v = rest_vertices(spec)
+    for spec in objects("pm", "scissors"):
+        v = posed_vertices(spec)
         assert 0.15 <= extents(whole(spec))[0] <= 0.25
         # Stacked blades: b strictly above a.
         assert v["blade_b"][:, 2].min() > v["blade_a"][:, 2].max()
@@ -238,19 +319,11 @@ def test_scissors_sizes_and_limits():
 
 
 def test_drawer_sizes_and_limits():
-    for spec in objects("drawer"):
+    for spec in objects("pm", "drawer"):
         size = extents(whole(spec))
         assert 0.40 <= size[0] <= 0.80
         assert 0.50 <= size[2] <= 1.00
         assert 0.40 <= size[1] <= 0.60
-        heights = [j.origin_xyz[2] for j in spec.joints]
-        assert heights == sorted(heights, reverse=True)  # top to bottom
-        v = rest_vertices(spec)
-        tray_depth = spec.params["tray_depth"]
-        for joint in spec.joints:
-            assert joint.axis == (0.0, 1.0, 0.0)
-            assert tray_depth < extents(v[joint.child])[1]
-            assert 0.6 * tray_depth <= joint.upper <= 0.85 * tray_depth
 
 
 # --------------------------------------------------------------------------- primitives

@@ -1,102 +1,28 @@
-"""Tests of the procedural ReArt-Videos object families (datasets.procedural.reart)."""
+"""Tests of the procedural ReArt-Videos object families (datasets.procedural.reart).
+
+The checks every family of both object sets must pass are in ``tests/test_procedural.py``; here
+are the ReArt-Videos sizes, limits and motion (parts never interpenetrate over their travel).
+"""
 
 from __future__ import annotations
 
-import functools
 import itertools
-import json
-import xml.etree.ElementTree as ET
 
 import numpy as np
 import open3d as o3d
 import pytest
 import trimesh
 
-from datasets.partnet_loader import load_partnet
-from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import make_object as make_pm_object
-from datasets.procedural.reart import CATEGORIES, N_INSTANCES, make_object
+from datasets.procedural.reart import CATEGORIES, make_object
 from datasets.spec import ObjectSpec
-from tests.geometry import axis_angle
-
-FIXED_LINKS = {
-    "box": ["base", "lid"],
-    "stapler": ["base", "arm"],
-    "cutter": ["handle", "blade"],
-    "scissors": ["blade_a", "blade_b"],
-}
-JOINT_TYPE = {
-    "box": "revolute",
-    "stapler": "revolute",
-    "cutter": "prismatic",
-    "scissors": "revolute",
-    "drawer": "prismatic",
-}
-MAX_TRIANGLES = 4000
+from tests.test_procedural import extents, link_poses, posed_vertices, whole
+from tests.test_procedural import objects as _objects
 
 
-@functools.cache
 def objects(category: str) -> tuple[ObjectSpec, ...]:
-    return tuple(make_object(category, i) for i in range(N_INSTANCES))
-
-
-def expected_links(spec: ObjectSpec) -> list[str]:
-    if spec.category == "drawer":
-        return ["body"] + [f"drawer_{i}" for i in range(spec.params["n_drawers"])]
-    return FIXED_LINKS[spec.category]
-
-
-def link_poses(spec: ObjectSpec, qpos) -> dict[str, np.ndarray]:
-    """Every link's (4, 4) pose in the root frame (hand-written forward kinematics)."""
-    pose = {spec.links[0].name: np.eye(4)}
-    for joint, q in zip(spec.joints, qpos, strict=True):
-        origin, motion = np.eye(4), np.eye(4)
-        origin[:3, 3] = joint.origin_xyz
-        if joint.type == "revolute":
-            motion[:3, :3] = axis_angle(joint.axis, q)
-        else:
-            motion[:3, 3] = q * np.asarray(joint.axis)
-        pose[joint.child] = pose[joint.parent] @ origin @ motion
-    return pose
-
-
-def posed_vertices(spec: ObjectSpec, qpos=None) -> dict[str, np.ndarray]:
-    """Every link's vertices in the root frame (at the rest state unless qpos is given)."""
-    qpos = np.zeros(len(spec.joints)) if qpos is None else qpos
-    pose = link_poses(spec, qpos)
-    out = {}
-    for link in spec.links:
-        v = np.concatenate([np.asarray(m.vertices) for m in link.meshes])
-        out[link.name] = v @ pose[link.name][:3, :3].T + pose[link.name][:3, 3]
-    return out
-
-
-def extents(vertices: np.ndarray) -> np.ndarray:
-    return vertices.max(axis=0) - vertices.min(axis=0)
-
-
-def whole(spec: ObjectSpec) -> np.ndarray:
-    return np.concatenate(list(posed_vertices(spec).values()))
-
-
-# --------------------------------------------------------------------------- registry
-
-
-def test_registry_names_and_count():
-    assert list(CATEGORIES) == ["box", "stapler", "cutter", "scissors", "drawer"]
-    assert N_INSTANCES == 30
-
-
-def test_unknown_category_raises_with_known_names():
-    with pytest.raises(ValueError, match="unknown category 'laptop'; known: box") as info:
-        make_object("laptop", 0)
-    for name in CATEGORIES:
-        assert name in str(info.value)
-
-
-def test_negative_instance_id_raises():
-    with pytest.raises(ValueError, match="non-negative"):
-        make_object("box", -1)
+    """Every benchmark instance of a ReArt-Videos category (cached)."""
+    return _objects("reart", category)
 
 
 @pytest.mark.parametrize("category", ["scissors", "drawer"])
@@ -107,89 +33,7 @@ def test_differs_from_the_pm_family_of_the_same_name(category):
         assert ours.params != pm.params
 
 
-# --------------------------------------------------------------------------- every category
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_names_order_and_joint_types(category):
-    for spec in objects(category):
-        names = expected_links(spec)
-        assert spec.category == category
-        assert [link.name for link in spec.links] == names
-        assert [link.semantic for link in spec.links] == names
-        assert [j.child for j in spec.joints] == names[1:]
-        assert all(j.parent == names[0] for j in spec.joints)
-        assert all(j.type == JOINT_TYPE[category] for j in spec.joints)
-        assert all(j.origin_rpy == (0.0, 0.0, 0.0) for j in spec.joints)
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_instances_are_distinct(category):
-    specs = objects(category)
-    assert [s.instance_id for s in specs] == list(range(N_INSTANCES))
-    params = {json.dumps(s.params, sort_keys=True) for s in specs}
-    assert len(params) == N_INSTANCES
-    shapes = {whole(s).round(9).tobytes() for s in specs}
-    assert len(shapes) == N_INSTANCES
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_deterministic(category):
-    for i in (0, 7, N_INSTANCES - 1):
-        a, b = make_object(category, i), objects(category)[i]
-        assert a.params == b.params
-        for la, lb in zip(a.links, b.links, strict=True):
-            for ma, mb in zip(la.meshes, lb.meshes, strict=True):
-                np.testing.assert_array_equal(ma.vertices, mb.vertices)
-                np.testing.assert_array_equal(ma.faces, mb.faces)
-        assert a.joints == b.joints
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_params_are_json_plain(category):
-    for spec in objects(category):
-        text = json.dumps(spec.params)
-        assert json.loads(text) == spec.params
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_rest_state_stands_on_floor_centred(category):
-    for spec in objects(category):
-        v = whole(spec)
-        assert abs(v[:, 2].min()) < 1e-9
-        centre = (v.min(axis=0) + v.max(axis=0)) / 2
-        assert np.all(np.abs(centre[:2]) < 1e-9)
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_limits_contain_rest_state(category):
-    for spec in objects(category):
-        for j in spec.joints:
-            assert j.lower == 0.0 < j.upper
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_mesh_quality(category):
-    counts = []
-    for spec in objects(category):
-        total = 0
-        for link in spec.links:
-            assert link.meshes, f"{link.name} has no mesh"
-            for mesh in link.meshes:
-                total += len(mesh.faces)
-                assert mesh.area_faces.min() > 1e-10
-                assert np.isfinite(mesh.vertices).all()
-                assert mesh.is_winding_consistent
-                assert mesh.volume > 0  # closed pieces wound outward
-        counts.append(total)
-    assert max(counts) <= MAX_TRIANGLES
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_every_part_has_several_pieces(category):
-    for spec in objects(category)[:5]:
-        for link in spec.links:
-            assert sum(len(m.faces) for m in link.meshes) > 12, link.name
+# --------------------------------------------------------------------------- motion
 
 
 def _inside_any(pieces: list, points: np.ndarray) -> np.ndarray:
@@ -235,26 +79,6 @@ def test_parts_do_not_interpenetrate_over_the_limits(category):
                 b_in_a = np.linalg.inv(pose[a]) @ pose[b]
                 p = points[b] @ b_in_a[:3, :3].T + b_in_a[:3, 3]
                 assert not _inside_any(pieces[a], p).any(), (spec.instance_id, a, b, qpos)
-
-
-@pytest.mark.parametrize("category", list(CATEGORIES))
-def test_write_partnet_dir(category, tmp_path):
-    spec = objects(category)[3]
-    names = expected_links(spec)
-    out = write_partnet_dir(spec, tmp_path / f"{category}_3")
-    for name in ("mobility.urdf", "semantics.txt", "meta.json"):
-        assert (out / name).is_file()
-    robot = ET.parse(out / "mobility.urdf").getroot()
-    filenames = [m.get("filename") for m in robot.iter("mesh")]
-    assert filenames
-    assert all((out / f).is_file() for f in filenames)
-    assert [el.get("name") for el in robot.findall("link")] == names
-    meta = json.loads((out / "meta.json").read_text())
-    assert meta["model_cat"] == category
-    assert meta["ppfbench_params"] == spec.params
-    loaded = load_partnet(out)
-    assert loaded.part_names == names
-    np.testing.assert_allclose(loaded.limits[:, 1], [j.upper for j in spec.joints])
 
 
 # --------------------------------------------------------------------------- per category sizes
@@ -353,14 +177,6 @@ def test_drawer_sizes_and_limits():
         size = extents(whole(spec))
         assert 0.15 <= size[0] <= 0.30
         assert 0.119 <= size[1] <= 0.26  # a bar pull's facets fall a little short of its radius
-        heights = [j.origin_xyz[2] for j in spec.joints]
-        assert heights == sorted(heights, reverse=True)  # top to bottom
-        v = posed_vertices(spec)
-        tray_depth = spec.params["tray_depth"]
-        for joint in spec.joints:
-            assert joint.axis == (0.0, 1.0, 0.0)
-            assert tray_depth < extents(v[joint.child])[1]
-            assert 0.6 * tray_depth <= joint.upper <= 0.85 * tray_depth
     assert counts == {1, 2, 3}
 
 

@@ -12,6 +12,7 @@ import pytest
 from leaderboards.recordings import (
     inspect,
     record_video,
+    record_worst_of_each,
     recording_name,
     select_worst,
     verify_recording,
@@ -134,6 +135,20 @@ def test_inspect_writes_worst_and_one_video(results, tmp_path):
     assert [p.name for p in paths] == [f"static__{VIDEO}.rrd"]  # only one pair exists
     paths = inspect(results, tmp_path / "one", video=VIDEO, method="static")
     assert [p.name for p in paths] == [f"static__{VIDEO}.rrd"]
+
+
+def test_record_worst_of_each_records_the_inspected_methods_present(results, tmp_path):
+    # the folder holds static only: the inspected methods (ppf-tracker, icp) are not in it
+    assert record_worst_of_each(results, tmp_path / "default", worst=2) == []
+    methods = ("ppf-tracker", "icp", "static")
+    paths = record_worst_of_each(results, tmp_path / "each", worst=2, methods=methods)
+    assert [p.name for p in paths] == [f"static__{VIDEO}.rrd"]
+    verify_recording(paths[0])
+    assert record_worst_of_each(results, tmp_path / "none", methods=("icp",)) == []
+    with pytest.raises(ValueError, match="at least 1"):
+        record_worst_of_each(results, tmp_path, worst=0)
+    with pytest.raises(ValueError, match="not a results folder"):
+        record_worst_of_each(tmp_path, tmp_path / "out")
 
 
 def test_inspect_refuses_unknown_video_method_and_folder(results, tmp_path):

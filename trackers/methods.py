@@ -47,7 +47,8 @@ class MethodSpec:
         same_as: another row's name when this row is the same configuration under a second
             name (it is then evaluated once, under one of the two names).
         table2: the (study, setting) pairs of the paper's Table 2 this row measures.
-        groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed).
+        groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed),
+            ``inspect`` (its worst videos are recorded for the rerun viewer).
     """
 
     name: str
@@ -74,7 +75,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "PPF-Tracker: point-pair voting, dynamic keyframes and kinematic refinement",
         _PPF_OPTIONS,
         table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
-        groups=("reproduce", "bench"),
+        groups=("reproduce", "bench", "inspect"),
     ),
     MethodSpec(
         "ppf-tracker/kf-none",
@@ -112,7 +113,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "baselines.icp:IcpTracker",
         "per-part ICP (open3d, point-to-point); points go to the nearest posed part model",
         {"variant": "point_to_point", "oracle_segmentation": False},
-        groups=("reproduce", "bench"),
+        groups=("reproduce", "bench", "inspect"),
     ),
     MethodSpec(
         "icp/point-to-plane",

@@ -16,7 +16,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 _HANDLES = ("bar", "square_bar", "lip")
 _HANDLE_PROTRUSION = {"bar": (0.03, 0.045), "square_bar": (0.03, 0.045), "lip": (0.015, 0.025)}
@@ -130,11 +131,7 @@ def _door(p: dict) -> trimesh.Trimesh:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural dishwasher.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural dishwasher, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``body`` (root) and ``door``; one revolute joint ``door_hinge``, limits
@@ -146,17 +143,7 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     p["body_depth"] = body_depth
     body, door = _body(p, body_depth), _door(p)
     hinge = np.array([0.0, p["door_gap"] + p["door_thickness"], p["kick_height"] + p["door_gap"]])
-    offset = P.floor_centre_offset([body, P.translated(door, hinge)])
-    body = P.translated(body, offset)
-    joint = JointSpec(
-        name="door_hinge",
-        type="revolute",
-        parent="body",
-        child="door",
-        origin_xyz=tuple(float(v) for v in hinge + offset),
-        axis=(-1.0, 0.0, 0.0),
-        lower=0.0,
-        upper=p["open_limit"],
+    door_part = MovingPart(
+        "door", door, "door_hinge", "revolute", (-1.0, 0.0, 0.0), p["open_limit"], hinge
     )
-    links = (LinkSpec("body", "body", (body,)), LinkSpec("door", "door", (door,)))
-    return ObjectSpec("dishwasher", instance_id, links, (joint,), params=p)
+    return assemble("dishwasher", instance_id, "body", body, [door_part], p)

@@ -30,7 +30,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 _SHAPES = ("round", "oval", "rectangular", "wayfarer")
 _BRIDGES = ("straight", "arched", "double")
@@ -214,11 +215,7 @@ def _temple(p: dict) -> trimesh.Trimesh:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural pair of eyeglasses.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural pair of eyeglasses, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``frame`` (root), ``left_temple``, ``right_temple``; revolute joints
@@ -231,35 +228,14 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     right = P.mirrored_x(left)
     left_origin = np.array([hinge_x, hinge_y, ze])
     right_origin = np.array([-hinge_x, hinge_y - _right_setback(p), ze])
-    offset = P.floor_centre_offset(
-        [frame, P.translated(left, left_origin), P.translated(right, right_origin)]
+    sides = (
+        ("left", left, (0.0, 0.0, 1.0), left_origin),
+        ("right", right, (0.0, 0.0, -1.0), right_origin),
     )
-    frame = P.translated(frame, offset)
-    joints = (
-        JointSpec(
-            name="left_hinge",
-            type="revolute",
-            parent="frame",
-            child="left_temple",
-            origin_xyz=tuple(float(v) for v in left_origin + offset),
-            axis=(0.0, 0.0, 1.0),
-            lower=0.0,
-            upper=p["left_fold_limit"],
-        ),
-        JointSpec(
-            name="right_hinge",
-            type="revolute",
-            parent="frame",
-            child="right_temple",
-            origin_xyz=tuple(float(v) for v in right_origin + offset),
-            axis=(0.0, 0.0, -1.0),
-            lower=0.0,
-            upper=p["right_fold_limit"],
-        ),
-    )
-    links = (
-        LinkSpec("frame", "frame", (frame,)),
-        LinkSpec("left_temple", "left_temple", (left,)),
-        LinkSpec("right_temple", "right_temple", (right,)),
-    )
-    return ObjectSpec("eyeglasses", instance_id, links, joints, params=p)
+    parts = [
+        MovingPart(
+            f"{side}_temple", temple, f"{side}_hinge", "revolute", axis, p[f"{side}_fold_limit"], at
+        )
+        for side, temple, axis, at in sides
+    ]
+    return assemble("eyeglasses", instance_id, "frame", frame, parts, p)

@@ -15,7 +15,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 
 def _params(rng: np.random.Generator) -> dict:
@@ -114,11 +115,7 @@ def _lid(p: dict) -> trimesh.Trimesh:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural laptop.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural laptop, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``base`` (root) and ``lid``; one revolute joint ``lid_hinge`` with limits
@@ -127,17 +124,7 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     p = _params(rng)
     base, lid = _base(p), _lid(p)
     hinge = np.array([0.0, -p["depth"] / 2, p["base_thickness"]])
-    offset = P.floor_centre_offset([base, P.translated(lid, hinge)])
-    base = P.translated(base, offset)
-    joint = JointSpec(
-        name="lid_hinge",
-        type="revolute",
-        parent="base",
-        child="lid",
-        origin_xyz=tuple(float(v) for v in hinge + offset),
-        axis=(1.0, 0.0, 0.0),
-        lower=0.0,
-        upper=p["open_limit"],
+    lid_part = MovingPart(
+        "lid", lid, "lid_hinge", "revolute", (1.0, 0.0, 0.0), p["open_limit"], hinge
     )
-    links = (LinkSpec("base", "base", (base,)), LinkSpec("lid", "lid", (lid,)))
-    return ObjectSpec("laptop", instance_id, links, (joint,), params=p)
+    return assemble("laptop", instance_id, "base", base, [lid_part], p)

@@ -24,7 +24,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 _CLEARANCE = 0.0003  # what the plug lip keeps from the front wall at worst, metres
 
@@ -227,11 +228,7 @@ def _lid(p: dict, top: float) -> list[trimesh.Trimesh]:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural hinged box.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural hinged box, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``base`` (root) and ``lid``; one revolute joint ``lid_hinge`` about +x with limits
@@ -245,17 +242,7 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     hinge = np.array([0.0, -p["depth"] / 2 - _hinge_setback(p), top + p["lid_gap"] / 2])
     lid = [P.translated(m, -hinge) for m in _lid(p, top)]
     base, lid = P.merge(base), P.merge(lid)
-    offset = P.floor_centre_offset([base, P.translated(lid, hinge)])
-    base = P.translated(base, offset)
-    joint = JointSpec(
-        name="lid_hinge",
-        type="revolute",
-        parent="base",
-        child="lid",
-        origin_xyz=tuple(float(v) for v in hinge + offset),
-        axis=(1.0, 0.0, 0.0),
-        lower=0.0,
-        upper=p["open_limit"],
+    lid_part = MovingPart(
+        "lid", lid, "lid_hinge", "revolute", (1.0, 0.0, 0.0), p["open_limit"], hinge
     )
-    links = (LinkSpec("base", "base", (base,)), LinkSpec("lid", "lid", (lid,)))
-    return ObjectSpec("box", instance_id, links, (joint,), params=p)
+    return assemble("box", instance_id, "base", base, [lid_part], p)

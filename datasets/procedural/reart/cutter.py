@@ -25,7 +25,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 _CLEAR = 0.0003  # blade and carrier to the channel walls, metres
 _SLOT_CLEAR = 0.0005  # the stem to the slot's edges
@@ -233,11 +234,7 @@ def _blade(p: dict, lay: dict) -> trimesh.Trimesh:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural box cutter.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural box cutter, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``handle`` (root) and ``blade``; one prismatic joint ``blade_slide`` along +x with
@@ -249,17 +246,7 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     handle = _handle(p, lay)
     origin = np.array([p["length"], lay["y_c"], lay["z_c"]])
     blade = P.translated(_blade(p, lay), -origin)
-    offset = P.floor_centre_offset([handle, P.translated(blade, origin)])
-    handle = P.translated(handle, offset)
-    joint = JointSpec(
-        name="blade_slide",
-        type="prismatic",
-        parent="handle",
-        child="blade",
-        origin_xyz=tuple(float(v) for v in origin + offset),
-        axis=(1.0, 0.0, 0.0),
-        lower=0.0,
-        upper=p["open_limit"],
+    blade_part = MovingPart(
+        "blade", blade, "blade_slide", "prismatic", (1.0, 0.0, 0.0), p["open_limit"], origin
     )
-    links = (LinkSpec("handle", "handle", (handle,)), LinkSpec("blade", "blade", (blade,)))
-    return ObjectSpec("cutter", instance_id, links, (joint,), params=p)
+    return assemble("cutter", instance_id, "handle", handle, [blade_part], p)

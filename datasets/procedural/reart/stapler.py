@@ -21,7 +21,8 @@ import numpy as np
 import trimesh
 
 from datasets.procedural import primitives as P
-from datasets.spec import JointSpec, LinkSpec, ObjectSpec
+from datasets.procedural.assembly import MovingPart, assemble
+from datasets.spec import ObjectSpec
 
 # (x, y, z) -> (z, x, y): a profile drawn in xy (as the stapler's y, z) and extruded along z
 # becomes a side profile in the yz plane extruded along x (a cyclic permutation, so a rotation).
@@ -169,11 +170,7 @@ def _arm(p: dict, g: dict) -> trimesh.Trimesh:
 
 
 def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
-    """One procedural stapler.
-
-    Args:
-        rng: the generator every shape parameter is drawn from.
-        instance_id: the instance id recorded in the spec.
+    """One procedural stapler, a :data:`~datasets.procedural.registry.Maker`.
 
     Returns:
         Links ``base`` (root) and ``arm``; one revolute joint ``arm_hinge`` about +x with limits
@@ -183,17 +180,7 @@ def make(rng: np.random.Generator, instance_id: int) -> ObjectSpec:
     g = _geometry(p)
     base, arm = _base(p, g), _arm(p, g)
     hinge = np.array([0.0, g["axis_y"], g["axis_z"]])
-    offset = P.floor_centre_offset([base, P.translated(arm, hinge)])
-    base = P.translated(base, offset)
-    joint = JointSpec(
-        name="arm_hinge",
-        type="revolute",
-        parent="base",
-        child="arm",
-        origin_xyz=tuple(float(v) for v in hinge + offset),
-        axis=(1.0, 0.0, 0.0),
-        lower=0.0,
-        upper=p["open_limit"],
+    arm_part = MovingPart(
+        "arm", arm, "arm_hinge", "revolute", (1.0, 0.0, 0.0), p["open_limit"], hinge
     )
-    links = (LinkSpec("base", "base", (base,)), LinkSpec("arm", "arm", (arm,)))
-    return ObjectSpec("stapler", instance_id, links, (joint,), params=p)
+    return assemble("stapler", instance_id, "base", base, [arm_part], p)
