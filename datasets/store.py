@@ -31,6 +31,7 @@ import os
 import numpy as np
 import zarr
 
+from datasets.checksums import ATTRIBUTE, ChecksumMismatch, verify, video_checksums
 from datasets.video_meta import VideoMeta
 from infra.storage import Location
 
@@ -129,10 +130,14 @@ def write_video(
     partial = loc / "partial" / video_id
     partial.remove()
     group = zarr.open_group(store=partial.zarr_store(), mode="w", zarr_format=3)
-    for sub, arrays, spec in (("obs", obs, OBS_ARRAYS), ("gt", gt, GT_ARRAYS)):
+    typed = {
+        sub: {name: np.asarray(arrays[name], dtype=dtype) for name, (dtype, _) in spec.items()}
+        for sub, arrays, spec in (("obs", obs, OBS_ARRAYS), ("gt", gt, GT_ARRAYS))
+    }
+    for sub, arrays in typed.items():
         g = group.create_group(sub)
-        for name, (dtype, _) in spec.items():
-            data = np.asarray(arrays[name], dtype=dtype)
+        for name, data in arrays.items():
+            dtype = data.dtype
             arr = g.create_array(
                 name,
                 shape=data.shape,
@@ -141,7 +146,7 @@ def write_video(
                 fill_value=0,
             )
             arr[...] = data
-    group.attrs.update(attrs)
+    group.attrs.update({**attrs, ATTRIBUTE: video_checksums(typed["obs"], typed["gt"])})
     final = loc / "videos" / video_id
     final.remove()
     partial.move_to(final)
@@ -204,6 +209,42 @@ class Store:
     def ground_truth(self, video_id: str) -> zarr.Group:
         """The ground-truth arrays of a video: for scoring and training, never for a tracker."""
         return self._root[f"videos/{video_id}/gt"]
+
+    def read(self, video_id: str, name: str, frames: np.ndarray | None = None) -> np.ndarray:
+        """Frames of one array, checked against the checksums written with the video.
+
+        Args:
+            video_id: the video.
+            name: ``"obs/points"``, ``"gt/poses"``, ... (:data:`OBS_ARRAYS`, :data:`GT_ARRAYS`).
+            frames: frame indices (default: the whole array).
+
+        Raises:
+            StoreError: the data cannot be read, or no longer matches its checksums.
+        """
+        where = f"{self.path}: video {video_id}"
+        try:
+            arr = self._root[f"videos/{video_id}/{name}"]
+            if frames is None:
+                data = arr[...]
+            else:
+                data = arr.get_orthogonal_selection((np.asarray(frames, dtype=np.int64),))
+        except Exception as exc:  # zarr and its codecs raise many types for damaged chunks
+            raise StoreError(f"{where}: {name} cannot be read ({type(exc).__name__})") from None
+        try:
+            verify(self.video(video_id).checksums, name, data, frames)
+        except ChecksumMismatch as exc:
+            raise StoreError(f"{where}: {exc}: the data changed after it was written") from None
+        return data
+
+    def verify_data(self, video_id: str) -> None:
+        """Read every array of a video and check it against its checksums.
+
+        Raises:
+            StoreError: in one sentence.
+        """
+        for group, spec in (("obs", OBS_ARRAYS), ("gt", GT_ARRAYS)):
+            for name in spec:
+                self.read(video_id, f"{group}/{name}")
 
     def depth_m(self, video_id: str, frame: int) -> np.ndarray:
         """(H, W) float32 depth of one frame in metres (0 = no return)."""

@@ -157,6 +157,12 @@ class VideoMeta:
         }
 
     @property
+    def checksums(self) -> Mapping[str, list[str]]:
+        """Per array, its per-frame checksums (:mod:`datasets.checksums`); empty in a store
+        written before they existed."""
+        return self.extra.get("checksums", {})
+
+    @property
     def n_parts(self) -> int:
         """K."""
         return len(self.parts)

@@ -13,6 +13,7 @@ import numpy as np
 from datasets.store import Store
 from geometry.rigid import orthonormalise
 from harness.perturbation import InitialState, perturb_initial_state, perturbation_rng
+from harness.tracker_process import TrackerFailed
 from trackers.protocol import (
     InitInfo,
     JointInfo,
@@ -37,8 +38,15 @@ class EpisodeResult:
         frames: (T',) int64 frame indices (0 first).
         poses: (T', K, 4, 4) float64 (frame 0: the perturbed initial poses).
         extents: (T', K, 3) float64.
-        step_ns: (T',) int64 wall time of each ``step`` (0 for frame 0).
+        step_ns: (T',) int64 wall time of each ``step`` (0 for frame 0 and for the frames
+            after a failure, which were not run).
         init: the perturbed initial state the tracker was given.
+        reset_ns: wall time of ``reset``.
+        labelled: whether the tracker was handed the part labels (a privileged input).
+        failed_at: the index into ``frames`` from which the tracker gave no valid answer (it
+            raised, answered wrongly or its process ended), or None; from there on ``poses``
+            and ``extents`` hold its last valid answer (PROTOCOL.md "Failures").
+        failure: what went wrong, one line, or None.
     """
 
     frames: np.ndarray
@@ -46,6 +54,10 @@ class EpisodeResult:
     extents: np.ndarray
     step_ns: np.ndarray
     init: InitialState
+    reset_ns: int = 0
+    labelled: bool = False
+    failed_at: int | None = None
+    failure: str | None = None
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -54,13 +66,19 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _frame_copy(a: np.ndarray) -> np.ndarray:
+    """A read-only copy owning its memory (``.base`` is None): one frame, not a view."""
+    out = np.array(a, copy=True, order="C")
+    out.setflags(write=False)
+    return out
+
+
 def initial_state(store: Store, video_id: str) -> InitialState:
     """The perturbed frame-0 state of a video (the same for every method)."""
     joints = store.video(video_id).joints
-    gt = store.ground_truth(video_id)
     return perturb_initial_state(
-        gt["poses"][0],
-        gt["extents"][0],
+        store.read(video_id, "gt/poses", [0])[0],
+        store.read(video_id, "gt/extents", [0])[0],
         np.array([j.axis_direction for j in joints], dtype=np.float64).reshape(-1, 3),
         np.array([j.axis_point for j in joints], dtype=np.float64).reshape(-1, 3),
         perturbation_rng(int(store.attrs["seed"]), video_id),
@@ -68,36 +86,36 @@ def initial_state(store: Store, video_id: str) -> InitialState:
 
 
 class VideoObservations:
-    """Every observation of a video, loaded at once (loading is not timed).
+    """The observations of the frames a tracker is served, loaded at once (not timed).
 
-    Only the ``obs`` group is read, plus ``gt/part_labels`` when ``labelled`` is set (for a
-    tracker that declares ``uses = {"part_labels"}``).
+    Only those frames are read, only from the ``obs`` group, plus ``gt/part_labels`` when
+    ``labelled`` is set (for a tracker that declares ``uses = {"part_labels"}``), each checked
+    against the checksums written with the video. Every array a
+    tracker is handed holds its one frame, in memory of its own (no view of the video).
     """
 
-    def __init__(self, store: Store, video_id: str, labelled: bool) -> None:
-        obs = store.observations(video_id)
-        self._points = obs["points"][:]
-        self._mask = obs["mask"][:]
-        self._timestamps = obs["timestamps"][:]
+    def __init__(self, store: Store, video_id: str, labelled: bool, frames: np.ndarray) -> None:
+        self._index = {int(t): i for i, t in enumerate(frames)}
+        self._points = store.read(video_id, "obs/points", frames)
+        self._mask = store.read(video_id, "obs/mask", frames)
+        self._timestamps = store.read(video_id, "obs/timestamps", frames)
         unit = np.float32(store.video(video_id).depth_unit_m)
-        self._depth = obs["depth"][:].astype(np.float32) * unit
-        self._labels = store.ground_truth(video_id)["part_labels"][:] if labelled else None
-
-    @property
-    def n_frames(self) -> int:
-        return len(self._points)
+        self._depth = store.read(video_id, "obs/depth", frames).astype(np.float32) * unit
+        labels = store.read(video_id, "gt/part_labels", frames) if labelled else None
+        self._labels = labels
 
     def __getitem__(self, t: int) -> Observation:
+        i = self._index[int(t)]
         fields = dict(
             frame=int(t),
-            timestamp=float(self._timestamps[t]),
-            points=_readonly(self._points[t]),
-            depth=_readonly(self._depth[t]),
-            mask=_readonly(self._mask[t]),
+            timestamp=float(self._timestamps[i]),
+            points=_frame_copy(self._points[i]),
+            depth=_frame_copy(self._depth[i]),
+            mask=_frame_copy(self._mask[i]),
         )
         if self._labels is None:
             return Observation(**fields)
-        return LabelledObservation(**fields, part_labels=_readonly(self._labels[t]))
+        return LabelledObservation(**fields, part_labels=_frame_copy(self._labels[i]))
 
 
 def check_estimates(est: object, n_parts: int) -> tuple[np.ndarray, np.ndarray]:
@@ -132,17 +150,24 @@ def check_estimates(est: object, n_parts: int) -> tuple[np.ndarray, np.ndarray]:
     return poses, extents
 
 
+def _reason(exc: Exception) -> str:
+    text = str(exc) if isinstance(exc, TrackerFailed) else f"{type(exc).__name__}: {exc}"
+    return text.splitlines()[0][:500] if text else type(exc).__name__
+
+
 def run_episode(
     tracker: Tracker, store: Store, video_id: str, frame_stride: int = 1
 ) -> EpisodeResult:
     """Reset the tracker on frame 0 and step it through every ``frame_stride``-th frame.
 
-    Raises:
-        InvalidOutput: from :func:`check_estimates`; any exception of the tracker propagates.
+    A tracker that raises, answers something :func:`check_estimates` refuses, or whose process
+    ends does not stop the episode early: the failure is recorded in the result and its last
+    valid answer (the initial state, if it failed at ``reset``) is held for every later frame.
     """
     meta = store.video(video_id)
     labelled = "part_labels" in getattr(tracker, "uses", frozenset())
-    observations = VideoObservations(store, video_id, labelled)
+    frames = np.arange(0, meta.n_frames, frame_stride, dtype=np.int64)
+    observations = VideoObservations(store, video_id, labelled, frames)
     init = initial_state(store, video_id)
     joints = tuple(
         JointInfo(
@@ -156,30 +181,43 @@ def run_episode(
         for i, j in enumerate(meta.joints)
     )
     n_parts = meta.n_parts
-    tracker.reset(
-        InitInfo(
-            dataset=str(store.attrs["dataset"]),
-            category=meta.category,
-            part_names=meta.parts,
-            joints=joints,
-            intrinsics=meta.intrinsics,
-            observation=observations[0],
-            part_poses=_readonly(init.poses.copy()),
-            part_extents=_readonly(init.extents.copy()),
-        )
-    )
-    frames = np.arange(0, observations.n_frames, frame_stride, dtype=np.int64)
     poses = np.empty((len(frames), n_parts, 4, 4))
     extents = np.empty((len(frames), n_parts, 3))
     step_ns = np.zeros(len(frames), dtype=np.int64)
     poses[0], extents[0] = init.poses, init.extents
+    failed_at, failure = None, None
+    start = time.perf_counter_ns()
+    try:
+        tracker.reset(
+            InitInfo(
+                dataset=str(store.attrs["dataset"]),
+                category=meta.category,
+                part_names=meta.parts,
+                joints=joints,
+                intrinsics=meta.intrinsics,
+                observation=observations[0],
+                part_poses=_readonly(init.poses.copy()),
+                part_extents=_readonly(init.extents.copy()),
+            )
+        )
+    except Exception as exc:  # recorded; the initial state is held
+        failed_at, failure = 1, f"reset: {_reason(exc)}"
+    reset_ns = time.perf_counter_ns() - start
     for i, t in enumerate(frames[1:], start=1):
+        if failed_at is not None:
+            break
         obs = observations[t]
         start = time.perf_counter_ns()
-        est = tracker.step(obs)
-        step_ns[i] = time.perf_counter_ns() - start
         try:
+            est = tracker.step(obs)
+            step_ns[i] = time.perf_counter_ns() - start
             poses[i], extents[i] = check_estimates(est, n_parts)
-        except InvalidOutput as exc:
-            raise InvalidOutput(f"frame {t}: {exc}") from None
-    return EpisodeResult(frames, poses, extents, step_ns, init)
+        except Exception as exc:
+            step_ns[i] = 0
+            failed_at, failure = i, f"frame {t}: {_reason(exc)}"
+    if failed_at is not None:
+        poses[failed_at:] = poses[failed_at - 1]
+        extents[failed_at:] = extents[failed_at - 1]
+    return EpisodeResult(
+        frames, poses, extents, step_ns, init, reset_ns, labelled, failed_at, failure
+    )

@@ -11,12 +11,12 @@ from __future__ import annotations
 import json
 import os
 import time
-import traceback
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from datasets.store import StoreError, open_store
@@ -32,12 +32,19 @@ from harness.results_io import (
 )
 from harness.scoring import score_episode
 from harness.summary import summarise
+from harness.tracker_process import (
+    TrackerFailed,
+    TrackerProcess,
+    release,
+    sandbox_available,
+    tracker_for,
+)
 from infra.config_io import to_dict, to_json
 from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
 from infra.provenance import provenance
 from infra.storage import Location
-from trackers.methods import UnknownMethodError, available, configuration_of, make_tracker
+from trackers.methods import UnknownMethodError, available, check_method, configuration_of
 
 SPLITS = ("train", "test")
 
@@ -76,6 +83,7 @@ class EvalJob:
     out: str
     frame_stride: int
     options: dict[str, Any] = field(default_factory=dict)
+    sandbox: bool = False
 
 
 def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Location]:
@@ -83,40 +91,59 @@ def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Locatio
     return {ext: base / f"{video_id}.{ext}" for ext in ("json", "npz", "parquet")}
 
 
-def _record_failure(paths: dict[str, Location], job: EvalJob, exc: Exception) -> dict:
-    status = {
-        "status": "failed",
-        "method": job.method,
-        "video": job.video_id,
-        "reason": f"{type(exc).__name__}: {exc}".splitlines()[0][:500],
-        "traceback": traceback.format_exc(limit=5),
-    }
-    write_json(paths["json"], status)
-    return status
+class _Unmade:
+    """Stands in for a tracker whose process could not make it: its ``reset`` fails."""
+
+    uses: frozenset[str] = frozenset()
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+
+    def reset(self, init) -> None:
+        raise TrackerFailed(self.reason)
 
 
 def run_eval_job(job: EvalJob) -> dict:
-    """Run one method on one video and score it. A tracker's failure is recorded, not raised."""
+    """Run one method on one video, in a process of its own, and score it.
+
+    A tracker's failure is recorded, not raised, and scored by PROTOCOL.md's rule (its last
+    valid answer held, every part lost from there on).
+    """
     store = open_store(job.store, check_videos=False)
     paths = _video_paths(Location.of(job.out), job.method, job.video_id)
-    tracker = make_tracker(job.method, **job.options)
-    privileged = bool(getattr(tracker, "uses", frozenset()))
+    try:
+        tracker = tracker_for(job.method, job.options, job.sandbox)
+    except TrackerFailed as exc:
+        tracker = _Unmade(f"the tracker could not be made: {exc}")
     try:
         result = run_episode(tracker, store, job.video_id, job.frame_stride)
-    except Exception as exc:  # a tracker's bug must not stop the run: record it
-        return _record_failure(paths, job, exc)
+    finally:
+        if isinstance(tracker, TrackerProcess):
+            release(tracker, job.options, job.sandbox)
     write_npz(
         paths["npz"],
         frames=result.frames,
         poses=result.poses,
         extents=result.extents,
         step_ns=result.step_ns,
+        reset_ns=np.array(result.reset_ns, dtype=np.int64),
         init_poses=result.init.poses,
         init_extents=result.init.extents,
+        init_axis_directions=result.init.axis_directions,
+        init_axis_points=result.init.axis_points,
     )
-    rows = score_episode(store, job.video_id, job.method, privileged, result)
+    rows = score_episode(store, job.video_id, job.method, result.labelled, result)
     write_parquet(paths["parquet"], rows)
-    status = {"status": "ok", "method": job.method, "video": job.video_id, "privileged": privileged}
+    status = {
+        "status": "ok" if result.failure is None else "failed",
+        "method": job.method,
+        "video": job.video_id,
+        "privileged": result.labelled,
+        "reset_ms": round(result.reset_ns / 1e6, 3),
+    }
+    if result.failure is not None:
+        status["reason"] = result.failure
+        status["failed_at_frame"] = int(result.frames[result.failed_at])
     write_json(paths["json"], status)
     return status
 
@@ -135,8 +162,8 @@ def check_request(cfg: EvalConfig) -> list[str]:
         raise EvaluationError(f"no method given; known: {', '.join(available())}")
     for method in cfg.methods:
         try:
-            make_tracker(method, **cfg.method_options.get(method, {}))
-        except (UnknownMethodError, TypeError, ValueError) as exc:
+            check_method(method, cfg.method_options.get(method, {}))
+        except (UnknownMethodError, ValueError) as exc:
             raise EvaluationError(str(exc)) from None
     if len(set(cfg.methods)) != len(cfg.methods):
         raise EvaluationError("a method is named twice in --methods")
@@ -190,6 +217,7 @@ def evaluate(
     progress: Callable[[Iterable, int], Iterable] | None = None,
     workers: int = 1,
     command: str | None = None,
+    sandbox: bool | None = None,
 ) -> pd.DataFrame:
     """Run (or finish) an evaluation; returns the summary table.
 
@@ -201,12 +229,18 @@ def evaluate(
         progress: wraps the iterator of finished jobs; gets (iterable, total).
         workers: recorded in run.json.
         command: the command line that asked for the run, recorded in run.json.
+        sandbox: run every tracker's process in namespaces of its own (``None``: where this
+            machine allows it; ``True`` where it does not is an error).
 
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
     """
     out = Location.of(out)
     videos = check_request(cfg)
+    can, why = sandbox_available()
+    if sandbox and not can:
+        raise EvaluationError(f"no sandbox on this machine: {why}")
+    sandbox = can if sandbox is None else sandbox
     if out.exists() and not out.is_dir():
         raise EvaluationError(f"{out} exists and is not a directory")
     if out.is_local and not out.parent.is_dir():
@@ -214,13 +248,13 @@ def evaluate(
     try:
         with exclusive(out, "evaluation"):
             return _evaluate_locked(
-                cfg, out, videos, overwrite, executor, progress, workers, command
+                cfg, out, videos, overwrite, executor, progress, workers, command, sandbox
             )
     except LockedError as exc:
         raise EvaluationError(str(exc)) from None
 
 
-def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command):
+def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command, sandbox):
     _prepare_out(out, cfg, overwrite)
     jobs = [
         # absolute paths: workers (a Ray cluster's) may run in another directory
@@ -231,6 +265,7 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
             str(out),
             cfg.frame_stride,
             cfg.method_options.get(method, {}),
+            sandbox,
         )
         for method in cfg.methods
         for vid in videos
@@ -238,7 +273,11 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
     todo = [j for j in jobs if not _finished(out, j)]
     start = time.monotonic()
     run_jobs(run_eval_job, todo, executor, progress)
-    wall = {"wall_s": round(time.monotonic() - start, 1), "jobs_run": len(todo)}
+    wall = {
+        "wall_s": round(time.monotonic() - start, 1),
+        "jobs_run": len(todo),
+        "sandbox": sandbox,
+    }
     return finalise(out, cfg, jobs, workers, command, wall)
 
 
@@ -255,13 +294,14 @@ def finalise(
     ``wall`` (``wall_s``, ``jobs_run``): the wall time of this invocation's jobs, recorded in
     run.json (a resumed run records only the jobs it ran itself).
     """
-    frames, failures = [], []
+    frames, failures, privileged = [], [], dict.fromkeys(cfg.methods, False)
     for job in jobs:
         paths = _video_paths(out, job.method, job.video_id)
         status = read_json(paths["json"])
-        if status["status"] == "ok":
+        privileged[job.method] |= bool(status.get("privileged"))  # what was handed out
+        if paths["parquet"].is_file():  # a failed video is scored too (held answers, lost)
             frames.append(read_parquet(paths["parquet"]))
-        else:
+        if status["status"] != "ok":
             failures.append(
                 {"method": job.method, "video": job.video_id, "reason": status["reason"]}
             )
@@ -269,9 +309,6 @@ def finalise(
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)
     video_meta = {v.video_id: v for v in store.videos(split=cfg.split)}
-    privileged = {
-        m: bool(make_tracker(m, **cfg.method_options.get(m, {})).uses) for m in cfg.methods
-    }
     summary = summarise(
         per_frame, failures_df, video_meta, list(cfg.methods), privileged, store.attrs["dataset"]
     )

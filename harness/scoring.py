@@ -41,11 +41,11 @@ def score_episode(
 ) -> pd.DataFrame:
     """The per-frame rows of docs/RESULTS.md for one method on one video."""
     meta = store.video(video_id)
-    gt = store.ground_truth(video_id)
     frames = result.frames[1:]
-    gt_poses = gt["poses"][:][frames]
-    gt_extents = gt["extents"][:][frames]
-    gt_q = gt["joint_states"][:]
+    all_gt_poses = store.read(video_id, "gt/poses")
+    gt_poses = all_gt_poses[frames]
+    gt_extents = store.read(video_id, "gt/extents")[frames]
+    gt_q = store.read(video_id, "gt/joint_states")
     pred_poses, pred_extents = result.poses[1:], result.extents[1:]
     n_frames, n_parts = len(frames), meta.n_parts
 
@@ -67,7 +67,6 @@ def score_episode(
 
     joint_err = np.full((n_frames, n_parts), np.nan)
     joint_type = [""] * n_parts
-    all_gt_poses = gt["poses"]
     for j, joint in enumerate(meta.joints):
         p, c = joint.parent, joint.child
         rest = rest_child_in_parent(joint, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, j])
@@ -82,8 +81,10 @@ def score_episode(
         first = lost_frame(rot[:, k], trans[:, k], LOST_ROTATION_DEG, LOST_TRANSLATION_M)
         if first is not None:
             lost[first:, k] = True
-
     step_ms = result.step_ns[1:] / 1e6
+    if result.failed_at is not None:  # PROTOCOL.md "Failures": held answers, every part lost
+        lost[result.failed_at - 1 :] = True
+        step_ms[result.failed_at - 1 :] = np.nan  # not run: no time
     return pd.DataFrame(
         {
             "dataset": store.attrs["dataset"],

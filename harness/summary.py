@@ -35,7 +35,9 @@ def _per_video(rows: pd.DataFrame) -> pd.DataFrame:
                 "slope_rot": drift_slope_per_100(g["rot_err_deg"].to_numpy(), frames),
                 "slope_trans": drift_slope_per_100(g["trans_err_m"].to_numpy(), frames),
                 "lost": bool(lost.any()),
-                "frames_to_loss": float(frames[np.argmax(lost)]) if lost.any() else np.nan,
+                # scored frames up to and including the first lost one (the frame index at
+                # stride 1, fewer at a larger --frame-stride)
+                "frames_to_loss": float(np.argmax(lost) + 1) if lost.any() else np.nan,
             }
         )
     return pd.DataFrame(out)
@@ -74,8 +76,10 @@ def summarise(
             per_video = _per_video(cell) if len(cell) else pd.DataFrame()
             lost_any = per_video.groupby("video")["lost"].any().mean() if len(per_video) else np.nan
             step_ms = cell.drop_duplicates(["video", "frame"])["step_ms"] if len(cell) else []
+            step_ms = np.asarray(step_ms, float)
+            step_ms = step_ms[np.isfinite(step_ms)]  # frames after a failure were not run
             # per_frame keeps ms; the durations were integer ns, so this round trip is exact
-            timing = timing_summary(np.rint(np.asarray(step_ms, float) * 1e6).astype(np.int64))
+            timing = timing_summary(np.rint(step_ms * 1e6).astype(np.int64))
             for k, part_name in enumerate(parts):
                 g = cell[cell["part"] == k] if len(cell) else cell
                 pv = per_video[per_video["part"] == k] if len(per_video) else per_video

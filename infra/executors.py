@@ -8,17 +8,32 @@ time with one thread for numpy's BLAS and for torch.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 EXECUTORS = ("local", "ray")
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """In a worker: end when the process that started it ends (Linux: a parent-death signal;
+    elsewhere a no-op), and leave Ctrl-C to the driver, which reports it in one line."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _single_threaded_worker() -> None:
-    """Worker initialiser: one thread for numpy's BLAS and for torch, per process."""
+    """Worker initialiser: one thread for numpy's BLAS and for torch, per process; the worker
+    dies with its driver."""
+    die_with_parent()
     for var in _THREAD_VARS:
         os.environ[var] = "1"
     try:

@@ -6,6 +6,7 @@ and exit status 2; nothing is written before the request has been checked.
 
 from __future__ import annotations
 
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -328,17 +329,37 @@ def import_reart_command(
 
 
 @app.command()
-def validate(store: _Store) -> None:
-    """Check a store's schema version, groups, shapes and dtypes; exit 0 if valid, 2 if not."""
+def validate(
+    store: _Store,
+    quick: Annotated[
+        bool,
+        typer.Option("--quick", help="Check the layout only, not the data's checksums."),
+    ] = False,
+) -> None:
+    """Check a store's schema, groups, shapes, dtypes and data checksums; exit 2 if not valid."""
     from datasets.store import StoreError, open_store
 
     try:
         s = open_store(store)
+        checked = 0
+        for vid in [] if quick else s.video_ids:
+            s.verify_data(vid)
+            checked += bool(s.video(vid).checksums)
     except StoreError as exc:
         fail(str(exc))
+    data = (
+        "data not read (--quick)"
+        if quick
+        else f"the data of {checked} videos matches its checksums"
+        + (
+            f", {len(s.video_ids) - checked} written without checksums"
+            if checked < len(s.video_ids)
+            else ""
+        )
+    )
     typer.echo(
         f"{store}: valid ppfbench store "
-        f"(schema {s.attrs['ppfbench_schema']}, {len(s.video_ids)} videos)"
+        f"(schema {s.attrs['ppfbench_schema']}, {len(s.video_ids)} videos; {data})"
     )
 
 
@@ -402,14 +423,14 @@ def methods() -> None:
     """List every method by name (ours and installed plugins) with what it is.
 
     A dagger marks a method given privileged inputs, and names them."""
-    from trackers.methods import available, make_tracker, method_spec
+    from trackers.methods import available, description_of, make_tracker, method_spec
 
     for name in available():
         spec = method_spec(name)
         uses = sorted(getattr(make_tracker(name), "uses", ()))
         mark = f"† uses {', '.join(uses)}; " if uses else ""
         same = f" (the same configuration as {spec.same_as})" if spec.same_as else ""
-        typer.echo(f"{name:<22} {mark}{spec.description}{same}")
+        typer.echo(f"{name:<22} {mark}{description_of(name)}{same}")
 
 
 @app.command()
@@ -432,13 +453,24 @@ def evaluate(
         str | None,
         typer.Option(help="PPF-Tracker's checkpoint folder (DATASET/CATEGORY.pt; default: ours)."),
     ] = None,
+    sandbox: Annotated[
+        str,
+        typer.Option(
+            help="auto (namespaces of their own for the trackers' processes where this machine "
+            "allows it), on (refuse to run without), or off.",
+        ),
+    ] = "auto",
 ) -> None:
-    """Run trackers over every video of a split and score them (docs/RESULTS.md)."""
+    """Run trackers on a split's videos, each in a process of its own, and score them.
+
+    The results folder is described in docs/RESULTS.md."""
     from harness.runner import EvalConfig, EvaluationError, check_request
     from harness.runner import evaluate as run_evaluation
     from trackers.methods import UnknownMethodError, option_for
 
     names = tuple(m.strip() for m in methods.split(",") if m.strip())
+    if sandbox not in ("auto", "on", "off"):
+        fail(f"--sandbox must be auto, on or off, not {sandbox!r}")
     try:
         options = option_for(names, "checkpoints", _absolute(checkpoints)) if checkpoints else {}
     except UnknownMethodError as exc:
@@ -462,6 +494,7 @@ def evaluate(
             progress=_progress("evaluate"),
             workers=workers,
             command=_command_line(),
+            sandbox={"auto": None, "on": True, "off": False}[sandbox],
         )
     except (EvaluationError, ValueError) as exc:
         fail(str(exc))
@@ -717,11 +750,21 @@ def reproduce(
             executor.shutdown(cancel_futures=True)
 
 
+class _Interrupted(BaseException):
+    """Ctrl-C, raised past click (which would turn it into its own "Aborted!")."""
+
+
+def _on_interrupt(signum, frame) -> None:
+    raise _Interrupted
+
+
 def main() -> None:
-    """Console entry point."""
+    """Console entry point; Ctrl-C ends a command with one line (the workers ignore it and end
+    with the driver)."""
+    signal.signal(signal.SIGINT, _on_interrupt)
     try:
         app()
-    except KeyboardInterrupt:
+    except (_Interrupted, KeyboardInterrupt):
         typer.echo("interrupted; run the same command again to resume", err=True)
         sys.exit(130)
 

@@ -40,49 +40,8 @@ class LabelSpyTracker(SpyTracker):
     uses: ClassVar[frozenset[str]] = frozenset({"part_labels"})
 
 
-class CheatingTracker(SpyTracker):
-    """Tries to read ground truth that an honest tracker does not get."""
-
-    name: ClassVar[str] = "test-cheater"
-
-    def step(self, obs: Observation) -> PartEstimates:
-        labels = obs.part_labels  # AttributeError: not given to an unprivileged tracker
-        return PartEstimates(self._est.poses, self._est.extents + labels.mean())
-
-
-class RaisingTracker(SpyTracker):
-    name: ClassVar[str] = "test-raiser"
-
-    def step(self, obs: Observation) -> PartEstimates:
-        if obs.frame >= 2:
-            raise RuntimeError("boom at frame 2")
-        return self._est
-
-
-class NanTracker(SpyTracker):
-    name: ClassVar[str] = "test-nan"
-
-    def step(self, obs: Observation) -> PartEstimates:
-        poses = self._est.poses.copy()
-        poses[0, 0, 3] = np.nan
-        return PartEstimates(poses, self._est.extents)
-
-
-class SkewedTracker(SpyTracker):
-    name: ClassVar[str] = "test-skewed"
-
-    def step(self, obs: Observation) -> PartEstimates:
-        poses = self._est.poses.copy()
-        poses[0, :3, :3] *= 1.001
-        return PartEstimates(poses, self._est.extents)
-
-
 add_method(MethodSpec("test-spy", SpyTracker, "test tracker"))
 add_method(MethodSpec("test-spy-labels", LabelSpyTracker, "test tracker"))
-add_method(MethodSpec("test-cheater", CheatingTracker, "test tracker"))
-add_method(MethodSpec("test-raiser", RaisingTracker, "test tracker"))
-add_method(MethodSpec("test-nan", NanTracker, "test tracker"))
-add_method(MethodSpec("test-skewed", SkewedTracker, "test tracker"))
 
 
 def _all_arrays(value, seen=None):
@@ -192,7 +151,7 @@ def test_perturbation_magnitudes_follow_the_protocol():
     )
 
 
-def test_failures_are_recorded_and_the_run_goes_on(tiny_store, tmp_path):
+def test_failures_are_recorded_and_the_run_goes_on(tiny_store, tmp_path, plugins):
     methods = ("static", "test-cheater", "test-raiser", "test-nan", "test-skewed")
     cfg = EvalConfig(store=str(tiny_store), methods=methods)
     summary = evaluate(cfg, tmp_path / "res")
@@ -211,8 +170,13 @@ def test_failures_are_recorded_and_the_run_goes_on(tiny_store, tmp_path):
     assert all("orthonormal" in r for k, r in reasons.items() if k.startswith("test-skewed"))
     static = summary[summary["method"] == "static"]
     assert (static["n_failed"] == 0).all() and static["rot_err_deg"].notna().all()
-    cheater = summary[summary["method"] == "test-cheater"]
-    assert (cheater["n_failed"] == 1).all() and (cheater["n_frames"] == 0).all()
+    # failing never pays: a failed video is scored with its last valid answer held and every
+    # part lost from the failure on (the cheater fails at frame 1: it scores as static, lost)
+    cheater = summary[summary["method"] == "test-cheater"].set_index(["category", "part"])
+    held = static.set_index(["category", "part"])
+    assert (cheater["n_failed"] == 1).all() and (cheater["n_frames"] == held["n_frames"]).all()
+    np.testing.assert_allclose(cheater["rot_err_deg"], held["rot_err_deg"], atol=1e-12)
+    assert (cheater["lost_share"] == 1.0).all() and (held["lost_share"] < 1.0).any()
 
 
 def test_static_scores_its_initial_state_against_every_frame(tiny_store, tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 import textwrap
 
+import pandas as pd
 import pytest
 
 from trackers.methods import METHODS, UnknownMethodError, available, make_tracker, methods_in
@@ -46,6 +47,7 @@ def plugin_on_path(tmp_path, monkeypatch):
         )
     )
     monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # the tracker processes see it too
     yield
     sys.modules.pop("hold_still_plugin", None)
 
@@ -92,6 +94,8 @@ def test_a_third_party_tracker_is_found_by_its_entry_point(plugin_on_path, tiny_
     a = summary[summary["method"] == "hold-still"]["rot_err_deg"].to_numpy()
     b = summary[summary["method"] == "static"]["rot_err_deg"].to_numpy()
     assert (a == b).all()  # the same initial state, held
+    failures = pd.read_csv(tmp_path / "r" / "failures.csv")
+    assert failures.empty, failures.to_string()
 
 
 def test_unknown_method_lists_the_known_ones():

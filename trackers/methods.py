@@ -155,8 +155,8 @@ def _builtin() -> dict[str, MethodSpec]:
 
 
 def _entry_point_spec(ep) -> MethodSpec:
-    doc = (getattr(ep.load(), "__doc__", None) or "").strip().splitlines()
-    return MethodSpec(ep.name, ep.value, doc[0] if doc else "(no description)", groups=())
+    """An entry point's row, from its metadata only (its code is not imported)."""
+    return MethodSpec(ep.name, ep.value, "", groups=())
 
 
 def _entry_points() -> dict:
@@ -181,6 +181,35 @@ def method_spec(name: str) -> MethodSpec:
     if name not in eps:
         raise UnknownMethodError(f"unknown method {name!r}; known: {', '.join(available())}")
     return _entry_point_spec(eps[name])
+
+
+def description_of(name: str) -> str:
+    """A method's one-line description; a plugin's is the first line of its docstring (this
+    imports the plugin)."""
+    spec = method_spec(name)
+    if spec.description:
+        return spec.description
+    doc = (getattr(_resolve(spec.target), "__doc__", None) or "").strip().splitlines()
+    return doc[0] if doc else "(no description)"
+
+
+def check_method(name: str, options: Mapping[str, Any]) -> None:
+    """Check a method request without importing any tracker's code: the name is known to every
+    process (a row or an entry point) and the options are the row's.
+
+    Raises:
+        UnknownMethodError: listing the known names.
+        ValueError: an option the row does not have, or a method known to this process only.
+    """
+    spec = method_spec(name)
+    if name in _EXTRA:
+        raise ValueError(
+            f"method {name!r} was added in this process only; trackers run in processes of "
+            "their own: install it through an entry point"
+        )
+    unknown = set(options) - set(spec.options)
+    if unknown:
+        raise ValueError(f"method {name!r} has no option {', '.join(sorted(unknown))}")
 
 
 def methods_in(group: str) -> tuple[str, ...]:

@@ -1,0 +1,231 @@
+"""A tracker in a process of its own, seen from the harness: the Tracker protocol's ``uses``,
+``reset`` and ``step``, each a message to ``python -m trackers.worker`` (docs/PROTOCOL.md
+"Process model").
+
+The process gets its command line, a scratch working directory and the environment variables of
+:data:`KEPT_ENVIRONMENT`; what a tracker may see travels in the messages, one frame each. It dies
+with the process that started it (Linux: a parent-death signal). With ``sandbox`` it also runs
+in its own user, PID, IPC and network namespaces (``unshare``), where it cannot see the harness's
+processes (their command lines name the store) nor reach the network.
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from typing import Any
+
+import numpy as np
+
+from infra.executors import die_with_parent
+from trackers.protocol import PRIVILEGED_INPUTS, InitInfo, Observation, PartEstimates
+from trackers.wire import WireError, receive, send
+
+KEPT_ENVIRONMENT = (
+    "PATH",
+    "HOME",
+    "LANG",
+    "LC_ALL",
+    "PYTHONPATH",
+    "VIRTUAL_ENV",
+    "CUDA_VISIBLE_DEVICES",
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMEXPR_NUM_THREADS",
+)
+"""The only environment variables a tracker's process inherits."""
+
+
+class TrackerFailed(RuntimeError):
+    """The tracker raised, answered out of protocol or its process ended; one sentence."""
+
+
+@functools.cache
+def sandbox_available() -> tuple[bool, str]:
+    """Whether ``unshare`` can give a process its own namespaces here, and if not, why."""
+    if sys.platform != "linux" or shutil.which("unshare") is None:
+        return False, "the sandbox needs Linux and the unshare command"
+    try:
+        subprocess.run([*_SANDBOX_PREFIX, "true"], check=True, capture_output=True, timeout=10)
+    except (subprocess.SubprocessError, OSError) as exc:
+        return False, f"unshare cannot create namespaces here ({type(exc).__name__})"
+    return True, ""
+
+
+_SANDBOX_PREFIX = (
+    "unshare",
+    "--kill-child",
+    "--user",
+    "--map-root-user",
+    "--pid",
+    "--fork",
+    "--mount-proc",
+    "--ipc",
+    "--net",
+)
+
+
+class TrackerProcess:
+    """A process that hosts one tracker at a time; :meth:`make` starts a fresh one in it.
+
+    Args:
+        sandbox: run it in its own namespaces (see :func:`sandbox_available`).
+    """
+
+    def __init__(self, sandbox: bool = False) -> None:
+        self.method: str | None = None
+        self.uses: frozenset[str] = frozenset()
+        self._scratch = tempfile.mkdtemp(prefix="ppfbench-tracker-")
+        env = {k: os.environ[k] for k in KEPT_ENVIRONMENT if k in os.environ}
+        env["TMPDIR"] = self._scratch
+        command = [sys.executable, "-m", "trackers.worker"]
+        self._proc = subprocess.Popen(
+            [*_SANDBOX_PREFIX, *command] if sandbox else command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=None,  # a tracker's prints and warnings reach the terminal
+            cwd=self._scratch,
+            env=env,
+            close_fds=True,
+            preexec_fn=die_with_parent,  # runs in the child between fork and exec
+        )
+        self.broken = False
+
+    def make(self, method: str, options: dict[str, Any] | None = None) -> TrackerProcess:
+        """Make a fresh tracker of ``method`` in the process (the previous one is dropped).
+
+        Raises:
+            TrackerFailed: the tracker cannot be made (the message is the tracker's error), or
+                its ``uses`` are not known names.
+        """
+        self.method = method
+        fields, _ = self._call("make", {"method": method, "options": options or {}}, "ready")
+        uses = fields.get("uses")
+        if not isinstance(uses, list) or not set(uses) <= PRIVILEGED_INPUTS:
+            self.broken = True
+            known = sorted(PRIVILEGED_INPUTS)
+            raise TrackerFailed(f"{method} declared uses {uses!r}; known: {known}")
+        self.uses = frozenset(uses)
+        return self
+
+    @property
+    def alive(self) -> bool:
+        return not self.broken and self._proc.poll() is None
+
+    def _call(self, kind: str, fields: dict | None, expect: str, **arrays) -> tuple[dict, dict]:
+        try:
+            send(self._proc.stdin, kind, fields, **arrays)
+            answer, got, out = receive(self._proc.stdout)
+        except (EOFError, BrokenPipeError, OSError) as exc:
+            self.broken = True
+            try:
+                code = self._proc.wait(timeout=2)
+            except subprocess.TimeoutExpired:
+                code = None
+            end = f"exit status {code}" if code is not None else type(exc).__name__
+            raise TrackerFailed(f"the tracker's process ended ({end})") from None
+        except WireError as exc:
+            self.broken = True
+            raise TrackerFailed(f"the tracker's process broke the protocol: {exc}") from None
+        if answer == "error":
+            raise TrackerFailed(str(got.get("message", "the tracker failed")))
+        if answer != expect:
+            self.broken = True
+            raise TrackerFailed(f"the tracker's process answered {answer!r} to {kind!r}")
+        return got, out
+
+    @staticmethod
+    def _frame(obs: Observation) -> tuple[dict, dict[str, np.ndarray]]:
+        arrays = {"points": obs.points, "depth": obs.depth, "mask": obs.mask}
+        labels = getattr(obs, "part_labels", None)
+        if labels is not None:
+            arrays["part_labels"] = labels
+        return {"frame": obs.frame, "timestamp": obs.timestamp}, arrays
+
+    def reset(self, init: InitInfo) -> None:
+        fields, arrays = self._frame(init.observation)
+        fields.update(
+            dataset=init.dataset,
+            category=init.category,
+            part_names=list(init.part_names),
+            joints=[
+                {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child}
+                for j in init.joints
+            ],
+            intrinsics=init.intrinsics.to_dict(),
+        )
+        self._call(
+            "reset",
+            fields,
+            "ok",
+            **arrays,
+            part_poses=init.part_poses,
+            part_extents=init.part_extents,
+            axis_directions=np.array([j.axis_direction for j in init.joints]).reshape(-1, 3),
+            axis_points=np.array([j.axis_point for j in init.joints]).reshape(-1, 3),
+        )
+
+    def step(self, obs: Observation) -> PartEstimates:
+        fields, arrays = self._frame(obs)
+        _, out = self._call("step", fields, "estimate", **arrays)
+        if "poses" not in out or "extents" not in out:
+            raise TrackerFailed("the tracker's process sent an estimate without poses or extents")
+        return PartEstimates(out["poses"], out["extents"], out.get("joint_states"))
+
+    def close(self) -> None:
+        """End the process (politely, then for good) and remove its scratch folder."""
+        if self._proc.poll() is None:
+            try:
+                send(self._proc.stdin, "close")
+                self._proc.wait(timeout=5)
+            except (OSError, ValueError, subprocess.TimeoutExpired):
+                self._proc.kill()
+                self._proc.wait()
+        shutil.rmtree(self._scratch, ignore_errors=True)
+
+    def __enter__(self) -> TrackerProcess:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+_IDLE: dict[tuple, TrackerProcess] = {}
+
+
+def tracker_for(method: str, options: dict[str, Any], sandbox: bool) -> TrackerProcess:
+    """A fresh tracker of ``method`` in a process of its own: an idle process of this worker
+    that hosted the same method before (its imports paid once), else a new one. Give it back
+    with :func:`release`."""
+    key = (method, json.dumps(options, sort_keys=True), sandbox)
+    proc = _IDLE.pop(key, None)
+    if proc is None or not proc.alive:
+        proc = TrackerProcess(sandbox)
+    try:
+        return proc.make(method, options)
+    except TrackerFailed:
+        proc.close()
+        raise
+
+
+def release(proc: TrackerProcess, options: dict[str, Any], sandbox: bool) -> None:
+    """Keep a healthy process for the next video of its method; end a broken one."""
+    key = (proc.method, json.dumps(options, sort_keys=True), sandbox)
+    if proc.alive and key not in _IDLE:
+        _IDLE[key] = proc
+    else:
+        proc.close()
+
+
+@atexit.register
+def close_idle() -> None:
+    """End every idle tracker process of this process."""
+    while _IDLE:
+        _IDLE.popitem()[1].close()

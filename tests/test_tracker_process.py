@@ -1,0 +1,151 @@
+"""Trackers in processes of their own (PROTOCOL.md "Process model"): the project's adversarial
+plugins (tests/plugin_trackers.py) run through ``ppfbench evaluate`` as a user's method would,
+and each is blocked, refused or scored honestly; the tests say which."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import psutil
+import pytest
+
+from harness.tracker_process import sandbox_available
+from trackers.wire import WireError, receive, send
+
+READERS = (
+    "test-stack-reader",  # the harness's frames are in another process
+    "test-gc-reader",  # no Store object in its process
+    "test-path-reader",  # no store path in its argv or environment; the sandbox hides /proc
+    "test-scorer-patcher",  # scoring happens in the harness's process
+    "test-base-reader",  # every array is one frame in memory of its own
+)
+FAILING = ("test-quitter", "test-falsy-uses")
+
+
+def _evaluate(store, out, methods, *extra):
+    argv = [sys.executable, "-m", "ppfbench.cli", "evaluate", "--data", str(store)]
+    argv += ["--methods", ",".join(methods), "--out", str(out), *extra]
+    run = subprocess.run(argv, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return pd.read_csv(out / "summary.csv"), pd.read_csv(out / "failures.csv")
+
+
+@pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
+def test_cheating_plugins_get_nothing_and_quitting_does_not_pay(tiny_store, plugins, tmp_path):
+    summary, failures = _evaluate(
+        tiny_store, tmp_path / "r", ("test-hold", *READERS, *FAILING), "--workers", "2"
+    )
+    by = {m: g.set_index(["category", "part"]) for m, g in summary.groupby("method")}
+    honest = by["test-hold"]
+    assert (honest["rot_err_deg"] > 0).all()
+    for reader in READERS:  # no reader got anything: its answers are the held initial state
+        np.testing.assert_allclose(by[reader]["rot_err_deg"], honest["rot_err_deg"], atol=1e-9)
+        assert (by[reader]["n_failed"] == 0).all(), reader
+    reasons = dict(zip(failures["method"], failures["reason"], strict=False))
+    assert set(failures["method"]) == set(FAILING)
+    assert "process ended (exit status 3)" in reasons["test-quitter"]
+    assert "uses must be a frozenset" in reasons["test-falsy-uses"]
+    for quitter in FAILING:  # scored, all frames lost from the failure on: never better
+        assert (by[quitter]["n_frames"] == honest["n_frames"]).all()
+        assert (by[quitter]["rot_err_deg"] >= honest["rot_err_deg"] - 1e-9).all()
+        assert (by[quitter]["lost_share"] == 1.0).all()
+    assert not summary["privileged"].any()  # the falsy frozenset was handed nothing
+
+
+def test_the_wire_carries_data_never_code():
+    import io
+
+    buf = io.BytesIO()
+    send(buf, "step", {"frame": 3}, points=np.ones((4, 3), np.float32))
+    buf.seek(0)
+    kind, fields, arrays = receive(buf)
+    assert kind == "step" and fields == {"frame": 3} and arrays["points"].flags.writeable
+    with pytest.raises(WireError, match="dtype object"):
+        send(io.BytesIO(), "x", None, bad=np.array([object()]))
+    forged = io.BytesIO()
+    header = (
+        b'{"type": "estimate", "fields": {}, "arrays": [{"name": "p", "dtype": "O", "shape": [1]}]}'
+    )
+    forged.write(len(header).to_bytes(4, "big") + header + b"x" * 8)
+    forged.seek(0)
+    with pytest.raises(WireError, match="not allowed"):
+        receive(forged)
+
+
+def _start(store, out, *extra):
+    argv = [sys.executable, "-m", "ppfbench.cli", "evaluate", "--data", str(store)]
+    argv += ["--methods", "test-sleeper", "--out", str(out), "--workers", "2", *extra]
+    proc = subprocess.Popen(
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # until both workers host a tracker process
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        if sum("trackers.worker" in " ".join(k.cmdline()) for k in kids if k.is_running()) >= 2:
+            return proc, kids
+        time.sleep(0.2)
+    proc.kill()
+    raise AssertionError("no tracker process started")
+
+
+def test_workers_and_tracker_processes_die_with_a_killed_driver(tiny_store, plugins, tmp_path):
+    proc, kids = _start(tiny_store, tmp_path / "r")
+    proc.kill()  # kill -9: nothing of the driver runs any more
+    proc.wait()
+    gone, alive = psutil.wait_procs(kids, timeout=15)
+    assert not alive, [" ".join(p.cmdline())[:120] for p in alive]
+
+
+def test_ctrl_c_prints_one_line(tiny_store, plugins, tmp_path):
+    proc, _ = _start(tiny_store, tmp_path / "r")
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)  # as a terminal's Ctrl-C reaches the driver
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "Traceback" not in err and "interrupted" in err, err[-2000:]
+
+
+def _copy(store, tmp_path):
+    import shutil
+
+    out = tmp_path / "copy.zarr"
+    shutil.copytree(store, out)
+    return out
+
+
+def test_a_changed_store_is_refused_by_validate_and_evaluate(tiny_store, tmp_path):
+    import zarr
+    from typer.testing import CliRunner
+
+    from ppfbench.cli import app
+
+    runner = CliRunner()
+    ok = runner.invoke(app, ["validate", str(tiny_store)])
+    assert ok.exit_code == 0 and "matches its checksums" in ok.output
+    # answers written into the ground truth: the layout is still valid, the data is not
+    store = _copy(tiny_store, tmp_path)
+    root = zarr.open_group(str(store), mode="r+")
+    vid = next(v for v in root["videos"] if root[f"videos/{v}"].attrs["split"] == "test")
+    poses = root[f"videos/{vid}/gt/poses"]
+    poses[3] = np.broadcast_to(np.eye(4), poses.shape[1:])
+    assert runner.invoke(app, ["validate", "--quick", str(store)]).exit_code == 0
+    bad = runner.invoke(app, ["validate", str(store)])
+    assert bad.exit_code == 2 and "gt/poses frame 3 does not match its checksum" in bad.output
+    assert "Traceback" not in bad.output
+    run = runner.invoke(
+        app, ["evaluate", "--data", str(store), "--methods", "static", "--out", str(tmp_path / "r")]
+    )
+    assert run.exit_code == 2 and "does not match its checksum" in run.output
+    # a truncated chunk of gt/part_labels: one sentence, not a decompression traceback
+    store = _copy(tiny_store, tmp_path / "t")
+    chunk = next((store / "videos" / vid / "gt" / "part_labels").rglob("c/*"))
+    while chunk.is_dir():
+        chunk = next(chunk.iterdir())
+    chunk.write_bytes(chunk.read_bytes()[:10])
+    bad = runner.invoke(app, ["validate", str(store)])
+    assert bad.exit_code == 2 and "gt/part_labels cannot be read" in bad.output
