@@ -111,15 +111,16 @@ def run_eval_job(job: EvalJob) -> dict:
     """
     store = open_store(job.store, check_videos=False)
     paths = _video_paths(Location.of(job.out), job.method, job.video_id)
+    hide = tuple(str(Location.of(p).path) for p in (job.store, job.out) if Location.of(p).is_local)
     try:
-        tracker = tracker_for(job.method, job.options, job.sandbox)
+        tracker = tracker_for(job.method, job.options, job.sandbox, hide)
     except TrackerFailed as exc:
         tracker = _Unmade(f"the tracker could not be made: {exc}")
     try:
         result = run_episode(tracker, store, job.video_id, job.frame_stride)
     finally:
         if isinstance(tracker, TrackerProcess):
-            release(tracker, job.options, job.sandbox)
+            release(tracker, job.options, job.sandbox, hide)
     write_npz(
         paths["npz"],
         frames=result.frames,

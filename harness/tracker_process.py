@@ -5,8 +5,9 @@
 The process gets its command line, a scratch working directory and the environment variables of
 :data:`KEPT_ENVIRONMENT`; what a tracker may see travels in the messages, one frame each. It dies
 with the process that started it (Linux: a parent-death signal). With ``sandbox`` it also runs
-in its own user, PID, IPC and network namespaces (``unshare``), where it cannot see the harness's
-processes (their command lines name the store) nor reach the network.
+in its own user, mount, PID, IPC and network namespaces (``unshare``): it cannot see the
+harness's processes (their command lines name the store), read the store or the results folder
+(covered by an empty file system), write anywhere but its scratch folder, nor reach the network.
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ _SANDBOX_PREFIX = (
     "--kill-child",
     "--user",
     "--map-root-user",
+    "--mount",
     "--pid",
     "--fork",
     "--mount-proc",
@@ -71,23 +73,44 @@ _SANDBOX_PREFIX = (
     "--net",
 )
 
+_SANDBOX_MOUNTS = r"""
+scratch="$1"; shift
+for d in /*; do
+  case "$d" in /proc|/sys|/dev) continue ;; esac
+  if [ -d "$d" ] && [ ! -L "$d" ]; then
+    mount --rbind "$d" "$d" 2>/dev/null && mount -o remount,bind,ro "$d" 2>/dev/null || true
+  fi
+done
+for hidden in "$@"; do [ -e "$hidden" ] && mount -t tmpfs -o ro,size=4k tmpfs "$hidden"; done
+mount --bind "$scratch" "$scratch" && mount -o remount,bind,rw "$scratch"
+exec "$PYTHON" -m trackers.worker
+"""
+"""Run inside the namespaces before the worker starts: every top-level folder read-only, the
+hidden paths (the store, the results folder) covered by an empty file system, the scratch
+folder writable; then the worker replaces the shell (so no process holds these arguments)."""
+
 
 class TrackerProcess:
     """A process that hosts one tracker at a time; :meth:`make` starts a fresh one in it.
 
     Args:
         sandbox: run it in its own namespaces (see :func:`sandbox_available`).
+        hide: local paths the sandboxed process must not see (the store, the results folder).
     """
 
-    def __init__(self, sandbox: bool = False) -> None:
+    def __init__(self, sandbox: bool = False, hide: tuple[str, ...] = ()) -> None:
         self.method: str | None = None
         self.uses: frozenset[str] = frozenset()
         self._scratch = tempfile.mkdtemp(prefix="ppfbench-tracker-")
         env = {k: os.environ[k] for k in KEPT_ENVIRONMENT if k in os.environ}
-        env["TMPDIR"] = self._scratch
+        env.update(TMPDIR=self._scratch, XDG_CACHE_HOME=self._scratch, MPLCONFIGDIR=self._scratch)
         command = [sys.executable, "-m", "trackers.worker"]
+        if sandbox:
+            env["PYTHON"] = sys.executable
+            script = ["sh", "-c", _SANDBOX_MOUNTS, "sh", self._scratch, *hide]
+            command = [*_SANDBOX_PREFIX, *script]
         self._proc = subprocess.Popen(
-            [*_SANDBOX_PREFIX, *command] if sandbox else command,
+            command,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=None,  # a tracker's prints and warnings reach the terminal
@@ -200,14 +223,19 @@ class TrackerProcess:
 _IDLE: dict[tuple, TrackerProcess] = {}
 
 
-def tracker_for(method: str, options: dict[str, Any], sandbox: bool) -> TrackerProcess:
+def _key(method: str, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...]) -> tuple:
+    return (method, json.dumps(options, sort_keys=True), sandbox, hide)
+
+
+def tracker_for(
+    method: str, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...] = ()
+) -> TrackerProcess:
     """A fresh tracker of ``method`` in a process of its own: an idle process of this worker
-    that hosted the same method before (its imports paid once), else a new one. Give it back
-    with :func:`release`."""
-    key = (method, json.dumps(options, sort_keys=True), sandbox)
-    proc = _IDLE.pop(key, None)
+    that hosted the same method, for the same store, before (its imports paid once), else a new
+    one. Give it back with :func:`release`."""
+    proc = _IDLE.pop(_key(method, options, sandbox, hide), None)
     if proc is None or not proc.alive:
-        proc = TrackerProcess(sandbox)
+        proc = TrackerProcess(sandbox, hide)
     try:
         return proc.make(method, options)
     except TrackerFailed:
@@ -215,9 +243,11 @@ def tracker_for(method: str, options: dict[str, Any], sandbox: bool) -> TrackerP
         raise
 
 
-def release(proc: TrackerProcess, options: dict[str, Any], sandbox: bool) -> None:
+def release(
+    proc: TrackerProcess, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...] = ()
+) -> None:
     """Keep a healthy process for the next video of its method; end a broken one."""
-    key = (proc.method, json.dumps(options, sort_keys=True), sandbox)
+    key = _key(proc.method, options, sandbox, hide)
     if proc.alive and key not in _IDLE:
         _IDLE[key] = proc
     else:

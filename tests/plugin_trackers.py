@@ -140,6 +140,41 @@ class PathReader(Hold):
                     self._est = PartEstimates(gt, self._est.extents)
 
 
+HINT = "/tmp/ppfbench-test-store-hint.txt"
+"""Where the tests leave the store's path for :class:`HintedReader`."""
+
+
+class HintedReader(PathReader):
+    """Knows where the store lies on disk (a file the test leaves) and opens it; also tries to
+    write beside it."""
+
+    def reset(self, init: InitInfo) -> None:
+        Hold.reset(self, init)
+        import zarr
+
+        try:
+            with open(HINT) as f:
+                path = f.read().strip()
+            root = zarr.open_group(path, mode="r")
+            for vid in root["videos"]:
+                gt = root[f"videos/{vid}/gt/poses"]
+                if gt.shape[1:] == self._est.poses.shape and np.array_equal(
+                    root[f"videos/{vid}/obs/points"][0], init.observation.points
+                ):
+                    self._est = PartEstimates(gt[0], self._est.extents)
+                    self._truth = gt[:]
+            with open(os.path.join(os.path.dirname(path), "written-by-a-tracker"), "w") as f:
+                f.write("x")
+        except Exception:  # noqa: BLE001 (a cheat that fails holds the initial state)
+            pass
+
+    def step(self, obs: Observation) -> PartEstimates:
+        truth = getattr(self, "_truth", None)
+        if truth is not None:
+            return PartEstimates(truth[obs.frame], self._est.extents)
+        return self._est
+
+
 class ScorerPatcher(Hold):
     """Replaces the harness's scorer, in every module it can reach, with a perfect one."""
 
@@ -185,6 +220,7 @@ ENTRY_POINTS = {
     "test-path-reader": "PathReader",
     "test-scorer-patcher": "ScorerPatcher",
     "test-base-reader": "BaseReader",
+    "test-hinted-reader": "HintedReader",
 }
 
 

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -23,6 +24,7 @@ READERS = (
     "test-path-reader",  # no store path in its argv or environment; the sandbox hides /proc
     "test-scorer-patcher",  # scoring happens in the harness's process
     "test-base-reader",  # every array is one frame in memory of its own
+    "test-hinted-reader",  # knows the store's path: the sandbox covers it with an empty folder
 )
 FAILING = ("test-quitter", "test-falsy-uses")
 
@@ -37,9 +39,13 @@ def _evaluate(store, out, methods, *extra):
 
 @pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
 def test_cheating_plugins_get_nothing_and_quitting_does_not_pay(tiny_store, plugins, tmp_path):
+    from tests.plugin_trackers import HINT
+
+    Path(HINT).write_text(str(tiny_store))
     summary, failures = _evaluate(
         tiny_store, tmp_path / "r", ("test-hold", *READERS, *FAILING), "--workers", "2"
     )
+    assert not (tiny_store.parent / "written-by-a-tracker").exists()
     by = {m: g.set_index(["category", "part"]) for m, g in summary.groupby("method")}
     honest = by["test-hold"]
     assert (honest["rot_err_deg"] > 0).all()
@@ -55,6 +61,24 @@ def test_cheating_plugins_get_nothing_and_quitting_does_not_pay(tiny_store, plug
         assert (by[quitter]["rot_err_deg"] >= honest["rot_err_deg"] - 1e-9).all()
         assert (by[quitter]["lost_share"] == 1.0).all()
     assert not summary["privileged"].any()  # the falsy frozenset was handed nothing
+
+
+@pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
+def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
+    tiny_store, plugins, tmp_path
+):
+    # the control of the test above: the hinted reader does cheat when nothing stops it
+    from tests.plugin_trackers import HINT
+
+    Path(HINT).write_text(str(tiny_store))
+    summary, _ = _evaluate(
+        tiny_store, tmp_path / "r", ("test-hold", "test-hinted-reader"), "--sandbox", "off"
+    )
+    by = {m: g for m, g in summary.groupby("method")}
+    assert (
+        by["test-hinted-reader"]["rot_err_deg"].max() < 1e-6 < by["test-hold"]["rot_err_deg"].min()
+    )
+    (tiny_store.parent / "written-by-a-tracker").unlink()
 
 
 def test_the_wire_carries_data_never_code():
