@@ -64,6 +64,8 @@ class EvalConfig:
         frame_stride: evaluate every S-th frame (larger inter-frame motion without new data).
         method_options: per method, options that change its row's (``make_tracker``'s
             overrides), e.g. ``{"ppf-tracker": {"checkpoints": "data/ckpt"}}``.
+        external: methods of another environment (a methods file,
+            :mod:`harness.external_methods`): name -> ``{"python", "method", "description"}``.
     """
 
     store: str
@@ -71,6 +73,7 @@ class EvalConfig:
     split: str = "test"
     frame_stride: int = 1
     method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    external: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,10 @@ class EvalJob:
     frame_stride: int
     options: dict[str, Any] = field(default_factory=dict)
     sandbox: bool = False
+    python: str | None = None
+    """Another environment's interpreter (an external method), else this one."""
+    remote_method: str | None = None
+    """The method's name in that environment."""
 
 
 def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Location]:
@@ -113,14 +120,16 @@ def run_eval_job(job: EvalJob) -> dict:
     paths = _video_paths(Location.of(job.out), job.method, job.video_id)
     hide = tuple(str(Location.of(p).path) for p in (job.store, job.out) if Location.of(p).is_local)
     try:
-        tracker = tracker_for(job.method, job.options, job.sandbox, hide)
+        tracker = tracker_for(
+            job.remote_method or job.method, job.options, job.sandbox, hide, job.python
+        )
     except TrackerFailed as exc:
         tracker = _Unmade(f"the tracker could not be made: {exc}")
     try:
         result = run_episode(tracker, store, job.video_id, job.frame_stride)
     finally:
         if isinstance(tracker, TrackerProcess):
-            release(tracker, job.options, job.sandbox, hide)
+            release(tracker, job.options, job.sandbox, hide, job.python)
     write_npz(
         paths["npz"],
         frames=result.frames,
@@ -162,6 +171,10 @@ def check_request(cfg: EvalConfig) -> list[str]:
     if not cfg.methods:
         raise EvaluationError(f"no method given; known: {', '.join(available())}")
     for method in cfg.methods:
+        if method in cfg.external:
+            if cfg.method_options.get(method):
+                raise EvaluationError(f"method {method!r} of the methods file takes no options")
+            continue
         try:
             check_method(method, cfg.method_options.get(method, {}))
         except (UnknownMethodError, ValueError) as exc:
@@ -170,7 +183,8 @@ def check_request(cfg: EvalConfig) -> list[str]:
         raise EvaluationError("a method is named twice in --methods")
     configurations = {}
     for method in cfg.methods:
-        other = configurations.setdefault(configuration_of(method), method)
+        same = method if method in cfg.external else configuration_of(method)
+        other = configurations.setdefault(same, method)
         if other != method:
             raise EvaluationError(f"{other} and {method} are one configuration; name one of them")
     unused = set(cfg.method_options) - set(cfg.methods)
@@ -267,6 +281,8 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
             cfg.frame_stride,
             cfg.method_options.get(method, {}),
             sandbox,
+            cfg.external.get(method, {}).get("python"),
+            cfg.external.get(method, {}).get("method"),
         )
         for method in cfg.methods
         for vid in videos

@@ -43,6 +43,10 @@ KEPT_ENVIRONMENT = (
 )
 """The only environment variables a tracker's process inherits."""
 
+_NOT_FOR_ANOTHER_ENVIRONMENT = tuple(
+    k for k in KEPT_ENVIRONMENT if k not in ("PYTHONPATH", "VIRTUAL_ENV")
+)
+
 
 class TrackerFailed(RuntimeError):
     """The tracker raised, answered out of protocol or its process ended; one sentence."""
@@ -96,17 +100,23 @@ class TrackerProcess:
     Args:
         sandbox: run it in its own namespaces (see :func:`sandbox_available`).
         hide: local paths the sandboxed process must not see (the store, the results folder).
+        python: the interpreter of another environment (an external method); default: this
+            one. That environment's own ``PYTHONPATH`` and ``VIRTUAL_ENV`` are not passed on.
     """
 
-    def __init__(self, sandbox: bool = False, hide: tuple[str, ...] = ()) -> None:
+    def __init__(
+        self, sandbox: bool = False, hide: tuple[str, ...] = (), python: str | None = None
+    ) -> None:
         self.method: str | None = None
         self.uses: frozenset[str] = frozenset()
         self._scratch = tempfile.mkdtemp(prefix="ppfbench-tracker-")
-        env = {k: os.environ[k] for k in KEPT_ENVIRONMENT if k in os.environ}
+        kept = KEPT_ENVIRONMENT if python is None else _NOT_FOR_ANOTHER_ENVIRONMENT
+        env = {k: os.environ[k] for k in kept if k in os.environ}
+        python = python or sys.executable
         env.update(TMPDIR=self._scratch, XDG_CACHE_HOME=self._scratch, MPLCONFIGDIR=self._scratch)
-        command = [sys.executable, "-m", "trackers.worker"]
+        command = [python, "-m", "trackers.worker"]
         if sandbox:
-            env["PYTHON"] = sys.executable
+            env["PYTHON"] = python
             script = ["sh", "-c", _SANDBOX_MOUNTS, "sh", self._scratch, *hide]
             command = [*_SANDBOX_PREFIX, *script]
         self._proc = subprocess.Popen(
@@ -223,19 +233,23 @@ class TrackerProcess:
 _IDLE: dict[tuple, TrackerProcess] = {}
 
 
-def _key(method: str, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...]) -> tuple:
-    return (method, json.dumps(options, sort_keys=True), sandbox, hide)
+def _key(method, options, sandbox, hide, python) -> tuple:
+    return (method, json.dumps(options, sort_keys=True), sandbox, hide, python)
 
 
 def tracker_for(
-    method: str, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...] = ()
+    method: str,
+    options: dict[str, Any],
+    sandbox: bool,
+    hide: tuple[str, ...] = (),
+    python: str | None = None,
 ) -> TrackerProcess:
     """A fresh tracker of ``method`` in a process of its own: an idle process of this worker
     that hosted the same method, for the same store, before (its imports paid once), else a new
     one. Give it back with :func:`release`."""
-    proc = _IDLE.pop(_key(method, options, sandbox, hide), None)
+    proc = _IDLE.pop(_key(method, options, sandbox, hide, python), None)
     if proc is None or not proc.alive:
-        proc = TrackerProcess(sandbox, hide)
+        proc = TrackerProcess(sandbox, hide, python)
     try:
         return proc.make(method, options)
     except TrackerFailed:
@@ -244,10 +258,14 @@ def tracker_for(
 
 
 def release(
-    proc: TrackerProcess, options: dict[str, Any], sandbox: bool, hide: tuple[str, ...] = ()
+    proc: TrackerProcess,
+    options: dict[str, Any],
+    sandbox: bool,
+    hide: tuple[str, ...] = (),
+    python: str | None = None,
 ) -> None:
     """Keep a healthy process for the next video of its method; end a broken one."""
-    key = _key(proc.method, options, sandbox, hide)
+    key = _key(proc.method, options, sandbox, hide, python)
     if proc.alive and key not in _IDLE:
         _IDLE[key] = proc
     else:

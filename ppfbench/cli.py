@@ -460,6 +460,13 @@ def evaluate(
             "allows it), on (refuse to run without), or off.",
         ),
     ] = "auto",
+    methods_file: Annotated[
+        Path | None,
+        typer.Option(
+            help="A TOML file of methods that live in other Python environments (README, "
+            "'A method from another environment')."
+        ),
+    ] = None,
 ) -> None:
     """Run trackers on a split's videos, each in a process of its own, and score them.
 
@@ -475,12 +482,24 @@ def evaluate(
         options = option_for(names, "checkpoints", _absolute(checkpoints)) if checkpoints else {}
     except UnknownMethodError as exc:
         fail(str(exc))
+    external = {}
+    if methods_file is not None:
+        from dataclasses import asdict
+
+        from harness.external_methods import MethodsFileError, load_methods_file
+
+        try:
+            known = load_methods_file(methods_file)
+        except MethodsFileError as exc:
+            fail(str(exc))
+        external = {n: asdict(known[n]) for n in names if n in known}
     cfg = EvalConfig(
         store=_absolute(data),
         methods=names,
         split=split,
         frame_stride=frame_stride,
         method_options=options,
+        external=external,
     )
     executor = None
     try:
