@@ -47,6 +47,7 @@ class EpisodeResult:
             raised, answered wrongly or its process ended), or None; from there on ``poses``
             and ``extents`` hold its last valid answer (PROTOCOL.md "Failures").
         failure: what went wrong, one line, or None.
+        timed: False for predictions made elsewhere (``ppfbench score``): no step has a time.
     """
 
     frames: np.ndarray
@@ -58,6 +59,7 @@ class EpisodeResult:
     labelled: bool = False
     failed_at: int | None = None
     failure: str | None = None
+    timed: bool = True
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

@@ -200,7 +200,12 @@ def check_request(cfg: EvalConfig) -> list[str]:
     return videos
 
 
-def _prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
+def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
+    """Make (or check, to resume) a results folder for ``cfg``; ``overwrite`` empties it.
+
+    Raises:
+        EvaluationError: a folder of another configuration, or not a results folder.
+    """
     config_file = out / "config.json"
     if out.exists() and overwrite:
         out.remove()
@@ -270,7 +275,7 @@ def evaluate(
 
 
 def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command, sandbox):
-    _prepare_out(out, cfg, overwrite)
+    prepare_out(out, cfg, overwrite)
     jobs = [
         # absolute paths: workers (a Ray cluster's) may run in another directory
         EvalJob(

@@ -81,7 +81,7 @@ def score_episode(
         first = lost_frame(rot[:, k], trans[:, k], LOST_ROTATION_DEG, LOST_TRANSLATION_M)
         if first is not None:
             lost[first:, k] = True
-    step_ms = result.step_ns[1:] / 1e6
+    step_ms = result.step_ns[1:] / 1e6 if result.timed else np.full(len(frames), np.nan)
     if result.failed_at is not None:  # PROTOCOL.md "Failures": held answers, every part lost
         lost[result.failed_at - 1 :] = True
         step_ms[result.failed_at - 1 :] = np.nan  # not run: no time

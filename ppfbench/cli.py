@@ -640,6 +640,51 @@ def train(
 
 
 @app.command()
+def export(
+    data: Annotated[str, typer.Option(help="The store whose split is exported.")],
+    out: Annotated[Path, typer.Option(help="The observations-only store to write.")],
+    split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
+) -> None:
+    """Write an observations-only copy of a split: what trackers get, no ground truth at all.
+
+    Per video: the observation arrays, the perturbed initial state and joint axes, the
+    kinematic tree's structure and the camera; no pose, label, joint state, configuration or
+    seed. Predictions made on it are scored by `ppfbench score`."""
+    from harness.blind import export_observations
+    from harness.runner import EvaluationError
+
+    try:
+        n = export_observations(data, split, out)
+    except EvaluationError as exc:
+        fail(str(exc))
+    typer.echo(f"{out}: the {split} split's {n} videos, observations and initial states only")
+
+
+@app.command()
+def score(
+    data: Annotated[str, typer.Option(help="The store with the ground truth.")],
+    predictions: Annotated[
+        Path, typer.Option(help="A folder of METHOD/VIDEO.npz predictions (docs/RESULTS.md).")
+    ],
+    out: Annotated[str, typer.Option(help="The results folder to write.")],
+    split: Annotated[str, typer.Option(help="test (default) or train.")] = "test",
+    frame_stride: Annotated[int, typer.Option(help="The stride the predictions used.")] = 1,
+    overwrite: Annotated[
+        bool, typer.Option("--overwrite", help="Replace an existing results folder.")
+    ] = False,
+) -> None:
+    """Score predictions made anywhere (for example on an export) like `evaluate` does."""
+    from harness.blind import score_predictions
+    from harness.runner import EvaluationError
+
+    try:
+        score_predictions(_absolute(data), predictions, out, split, frame_stride, overwrite)
+    except EvaluationError as exc:
+        fail(str(exc))
+    typer.echo(f"wrote {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
+
+
+@app.command()
 def leaderboard(
     results: Annotated[
         list[str],
