@@ -148,6 +148,50 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
     return rows
 
 
+def bench_isolation(frames: int) -> list[dict]:
+    """The cost of running a tracker in a process of its own: ``static`` (which does nothing)
+    in this process, in a tracker process, and in a sandboxed one; median ms per step (the
+    round trip of one frame) and seconds to start the process and make the tracker."""
+    from harness.episode import run_episode
+    from harness.tracker_process import TrackerProcess, sandbox_available
+    from metrics import timing_summary
+    from trackers.methods import make_tracker
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "iso.zarr"
+        cfg = profile_config(
+            "quick",
+            categories=("laptop",),
+            train=SplitPlan(0, 1, frames),
+            test=SplitPlan(1, 1, frames),
+        )
+        generate(cfg, path)
+        from datasets.store import open_store
+
+        store = open_store(path)
+        vid = store.videos(split="test")[0].video_id
+        modes = [("in this process", None), ("own process", False)]
+        if sandbox_available()[0]:
+            modes.append(("own process, sandboxed", True))
+        rows = []
+        for label, sandbox in modes:
+            start = time.perf_counter()
+            tracker = make_tracker("static") if sandbox is None else TrackerProcess(sandbox)
+            if sandbox is not None:
+                tracker.make("static")
+            started = time.perf_counter() - start
+            result = run_episode(tracker, store, vid)
+            if sandbox is not None:
+                tracker.close()
+            t = timing_summary(result.step_ns[1:])
+            rows.append({"mode": label, "start_s": round(started, 3), **t})
+            print(
+                f"  {label:<24} median {t['median_ms']:6.2f} ms per frame  "
+                f"p95 {t['p95_ms']:6.2f} ms  start {started:5.2f} s"
+            )
+    return rows
+
+
 def speed_ratios(rows: list[dict], method: str = "ppf-tracker", base: str = "icp") -> list[dict]:
     """Per category: ``method``'s median ms per frame, its ratio to ``base`` from the same run,
     and its target (:data:`SPEED_TARGETS_MS`)."""
@@ -235,6 +279,8 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
             f"  {r['category']:<12} {r['median_ms']:7.1f} ms  = {r['ratio_to_icp']:.1f} x icp  "
             f"({verdict} the {r['target_ms']:.0f} ms target)"
         )
+    print("tracker isolation (static, one laptop video; a frame of 3072 points and 640x480 depth):")
+    result["isolation"] = bench_isolation(min(frames, 50))
     print(f"executors (10 videos of {frames} frames, all five categories; Ray started locally):")
     result["executors"] = bench_executors(frames)
     out.mkdir(parents=True, exist_ok=True)

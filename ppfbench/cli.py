@@ -406,9 +406,10 @@ def bench(
     Generation: frames per second per dataset and category (--workers processes). Metrics: every
     error function on 100,000 frame-parts. Trackers: each method of the bench group on two
     PM-Videos test videos per category, median and p95 ms per step and peak memory, with
-    PPF-Tracker's ratio to icp and its speed targets. Executors: generation and icp evaluation
-    throughput of the local pool (1 and 2 workers) and of a local Ray cluster with 2 CPUs.
-    The figures go to OUT/bench.json. Takes several minutes (about 8 on 2 cores)."""
+    PPF-Tracker's ratio to icp and its speed targets. Tracker isolation: the per-frame round trip
+    and start time of a tracker in its own process, sandboxed or not. Executors: generation and
+    icp evaluation throughput of the local pool (1 and 2 workers) and of a local Ray cluster
+    with 2 CPUs. The figures go to OUT/bench.json. Takes several minutes (about 8 on 2 cores)."""
     from ppfbench.bench import run_bench
 
     if frames < 2:

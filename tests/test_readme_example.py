@@ -20,7 +20,8 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 def _section() -> str:
     text = README.read_text()
     start = text.index("## Add your method")
-    return text[start : text.index("\n## ", start + 1)]
+    ends = [text.find(h, start + 1) for h in ("\n## ", "\n### ")]
+    return text[start : min(e for e in ends if e > 0)]
 
 
 def _blocks(section: str) -> list[tuple[str, str]]:
