@@ -21,7 +21,7 @@ import numpy as np
 import open3d as o3d
 
 from geometry.boxes import assign_by_boxes, assign_by_models
-from trackers.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
+from trackers.protocol import InitInfo, Observation, PartEstimates
 
 
 @dataclass(frozen=True)
@@ -89,9 +89,10 @@ class IcpTracker:
     def _labels(self, obs: Observation) -> np.ndarray:
         if not self.oracle_segmentation:
             return assign_by_models(obs.points.astype(np.float64), self._models, self._poses)
-        if not isinstance(obs, LabelledObservation):
-            raise TypeError("icp-oracle-seg needs LabelledObservation (it declares part_labels)")
-        return obs.part_labels.astype(np.int64)
+        labels = getattr(obs, "part_labels", None)
+        if labels is None:
+            raise TypeError("icp-oracle-seg needs part labels (it declares part_labels)")
+        return labels.astype(np.int64)
 
     def reset(self, init: InitInfo) -> None:
         self._poses = init.part_poses.astype(np.float64).copy()

@@ -32,18 +32,28 @@ class PpfTracker:
             reference).
         keyframe_interval: frames between keyframes in ``fixed`` mode.
         kinematics: False drops the kinematic term of the refinement.
+        canonical: the part models are the ground-truth canonical part clouds (privileged:
+            declares ``canonical_parts``), as the paper's energies assume.
+        keyframe_reset: take the ground-truth poses every 15 frames as every part's pose and
+            keyframe (privileged: declares ``keyframe_reset``), as the authors' released
+            evaluation does.
         checkpoints: the folder of ``DATASET/CATEGORY.pt`` checkpoints; None: the committed one.
     """
-
-    uses: frozenset[str] = frozenset()
 
     def __init__(
         self,
         keyframes: Literal["none", "fixed", "dynamic"] = "dynamic",
         keyframe_interval: int = 15,
         kinematics: bool = True,
+        canonical: bool = False,
+        keyframe_reset: bool = False,
         checkpoints: str | None = None,
     ) -> None:
+        self.uses: frozenset[str] = frozenset(
+            name
+            for name, on in (("canonical_parts", canonical), ("keyframe_reset", keyframe_reset))
+            if on
+        )
         base = TrackerConfig().with_keyframes(mode=keyframes, interval=keyframe_interval)
         self.config = dataclasses.replace(
             base, refine=dataclasses.replace(base.refine, use_kinematics=kinematics)
@@ -63,8 +73,10 @@ class PpfTracker:
             init.part_extents,
             joints,
             init.observation.timestamp,
+            getattr(init, "canonical_parts", None) if "canonical_parts" in self.uses else None,
         )
 
     def step(self, obs: Observation) -> PartEstimates:
-        poses, extents = self._tracker.step(obs.points, obs.timestamp)
+        reset = getattr(obs, "keyframe_poses", None) if "keyframe_reset" in self.uses else None
+        poses, extents = self._tracker.step(obs.points, obs.timestamp, reset)
         return PartEstimates(poses, extents)

@@ -17,7 +17,7 @@ import numpy as np
 ATTRIBUTE = "checksums"
 """The video attribute that holds them: ``{"obs/points": [hex per frame], ...}``."""
 
-WHOLE = frozenset({"gt/object_pose"})
+WHOLE = frozenset({"gt/object_pose", "gt/canonical_points"})
 """The arrays without a frame axis: one checksum each."""
 
 

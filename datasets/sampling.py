@@ -61,3 +61,33 @@ def sample_object_points(
     ids = part_id[pixels[:, 0], pixels[:, 1]]
     labels = np.where((ids >= 0) & (ids < n_parts), ids, NOT_OBJECT).astype(np.uint8)
     return backproject(depth, pixels, intr), labels
+
+
+CANONICAL_POINTS = 1024
+"""Surface points per part of ``gt/canonical_points``."""
+
+
+def surface_points(
+    vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator
+) -> np.ndarray:
+    """``n`` points drawn uniformly over a triangle mesh's surface (area-weighted triangles,
+    uniform barycentric coordinates).
+
+    Args:
+        vertices: (V, 3) float64 metres. faces: (F, 3) int.
+        n: how many points.
+        rng: the draws' generator.
+
+    Returns:
+        (n, 3) float64, in the vertices' frame.
+    """
+    tri = vertices[faces]  # (F, 3, 3)
+    area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    if not area.sum() > 0:
+        return np.repeat(vertices.mean(axis=0, keepdims=True), n, axis=0)
+    pick = rng.choice(len(faces), size=n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u[flip], v[flip] = 1 - u[flip], 1 - v[flip]
+    a, b, c = tri[pick, 0], tri[pick, 1], tri[pick, 2]
+    return a + u[:, None] * (b - a) + v[:, None] * (c - a)

@@ -50,6 +50,11 @@ OBS_ARRAYS = {
     "mask": ("bool", ("T", "H", "W")),
     "timestamps": ("float64", ("T",)),
 }
+OPTIONAL_GT_ARRAYS = {
+    # per part, ground-truth surface points in the part frame (the privileged input
+    # canonical_parts); stores written before it existed, and imported ones, lack it
+    "canonical_points": ("float32", ("K", "M", 3)),
+}
 GT_ARRAYS = {
     "part_labels": ("uint8", ("T", "N")),
     "part_id_image": ("int8", ("T", "H", "W")),
@@ -130,9 +135,13 @@ def write_video(
     partial = loc / "partial" / video_id
     partial.remove()
     group = zarr.open_group(store=partial.zarr_store(), mode="w", zarr_format=3)
+    optional = {n: spec for n, spec in OPTIONAL_GT_ARRAYS.items() if n in gt}
     typed = {
         sub: {name: np.asarray(arrays[name], dtype=dtype) for name, (dtype, _) in spec.items()}
-        for sub, arrays, spec in (("obs", obs, OBS_ARRAYS), ("gt", gt, GT_ARRAYS))
+        for sub, arrays, spec in (
+            ("obs", obs, OBS_ARRAYS),
+            ("gt", gt, {**GT_ARRAYS, **optional}),
+        )
     }
     for sub, arrays in typed.items():
         g = group.create_group(sub)
@@ -245,6 +254,13 @@ class Store:
         for group, spec in (("obs", OBS_ARRAYS), ("gt", GT_ARRAYS)):
             for name in spec:
                 self.read(video_id, f"{group}/{name}")
+        for name in OPTIONAL_GT_ARRAYS:
+            if self.has(video_id, f"gt/{name}"):
+                self.read(video_id, f"gt/{name}")
+
+    def has(self, video_id: str, name: str) -> bool:
+        """Whether a video holds an (optional) array, e.g. ``"gt/canonical_points"``."""
+        return f"videos/{video_id}/{name}" in self._root
 
     def depth_m(self, video_id: str, frame: int) -> np.ndarray:
         """(H, W) float32 depth of one frame in metres (0 = no return)."""
@@ -281,18 +297,23 @@ def _validate_video(root: zarr.Group, vid: str) -> None:
         "K": len(attrs["parts"]),
         "J": len(attrs["joints"]),
     }
-    for sub, spec in (("obs", OBS_ARRAYS), ("gt", GT_ARRAYS)):
-        for name, (dtype, shape_spec) in spec.items():
-            key = f"{sub}/{name}"
-            if key not in group:
-                raise StoreError(f"video {vid} has no array {key}")
-            arr = group[key]
-            want = _expected_shape(shape_spec, dims)
-            if tuple(arr.shape) != want or np.dtype(arr.dtype) != np.dtype(dtype):
-                raise StoreError(
-                    f"video {vid} array {key} is {arr.dtype}{list(arr.shape)}, "
-                    f"expected {dtype}{list(want)}"
-                )
+    optional = {f"gt/{n}" for n in OPTIONAL_GT_ARRAYS}
+    specs = [(f"obs/{n}", v) for n, v in OBS_ARRAYS.items()]
+    specs += [(f"gt/{n}", v) for n, v in {**GT_ARRAYS, **OPTIONAL_GT_ARRAYS}.items()]
+    for key, (dtype, shape_spec) in specs:
+        if key not in group:
+            if key in optional:
+                continue
+            raise StoreError(f"video {vid} has no array {key}")
+        arr = group[key]
+        if key == "gt/canonical_points":
+            dims["M"] = arr.shape[1] if len(arr.shape) == 3 else -1
+        want = _expected_shape(shape_spec, dims)
+        if tuple(arr.shape) != want or np.dtype(arr.dtype) != np.dtype(dtype):
+            raise StoreError(
+                f"video {vid} array {key} is {arr.dtype}{list(arr.shape)}, "
+                f"expected {dtype}{list(want)}"
+            )
 
 
 def open_store(

@@ -17,7 +17,7 @@ from datasets.kinematics import SapienKinematics
 from datasets.part_frames import compute_part_frames
 from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
 from datasets.render.raycast import RaycastRenderer, SupportRect
-from datasets.sampling import sample_object_points
+from datasets.sampling import CANONICAL_POINTS, sample_object_points, surface_points
 from datasets.sensor_noise import apply_sensor_noise
 from datasets.store import DEPTH_UNIT_M, write_video
 from datasets.trajectory import (
@@ -29,7 +29,7 @@ from datasets.trajectory import (
     tripod_camera_trajectory,
 )
 from datasets.video_meta import JointMeta, VideoMeta
-from geometry.rigid import invert
+from geometry.rigid import apply, invert
 from infra.config_io import from_dict
 from infra.storage import Location
 
@@ -99,6 +99,18 @@ def _world_vertices_extremes(
         lo = np.minimum(lo, world.min(axis=(0, 1)))
         hi = np.maximum(hi, world.max(axis=(0, 1)))
     return lo, hi
+
+
+def canonical_points(obj: ArticulatedObject, link_from_part: np.ndarray) -> np.ndarray:
+    """(K, M, 3) float32 surface points of every part's mesh in the part's own frame, metres
+    (``gt/canonical_points``). Drawn from a generator of the instance alone (not the video's),
+    so every video of an instance holds the same points and no other draw changes."""
+    rng = np.random.default_rng(zlib.crc32(f"{obj.category}/{obj.instance_id}".encode()))
+    out = np.empty((len(obj.parts), CANONICAL_POINTS, 3), np.float32)
+    for k, part in enumerate(obj.parts):
+        points = surface_points(part.mesh.vertices, part.mesh.faces, CANONICAL_POINTS, rng)
+        out[k] = apply(invert(link_from_part[k]), points)
+    return out
 
 
 def kinematic_description(
@@ -180,6 +192,7 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
         qpos = joint_trajectory(obj.limits, T, cfg.trajectory, rng)
     object_from_links = kin.trajectory_link_poses(qpos)
     frames = compute_part_frames(obj, kin.link_poses(obj.rest_qpos))
+    canonical = canonical_points(obj, frames.link_from_part)
     world_from_object = object_placement(cfg.trajectory, rng)
     lo, _ = _world_vertices_extremes(obj, world_from_object @ object_from_links)
     world_from_object[2, 3] -= lo[2]  # stand on the support over the whole video
@@ -277,6 +290,7 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
         "joint_states": qpos,
         "camera_poses": world_from_camera,
         "object_pose": world_from_object,
+        "canonical_points": canonical,
     }
     return meta.to_attrs(), obs, gt
 

@@ -120,7 +120,7 @@ def _predicted(store: Store, vid: str, pred: dict | None, frame_stride: int) -> 
                 break
     step_ns = np.zeros(len(frames), dtype=np.int64)
     return EpisodeResult(
-        frames, poses, extents, step_ns, init, 0, False, failed_at, failure, timed=False
+        frames, poses, extents, step_ns, init, 0, frozenset(), failed_at, failure, timed=False
     )
 
 

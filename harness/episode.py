@@ -15,11 +15,14 @@ from geometry.rigid import orthonormalise
 from harness.perturbation import InitialState, perturb_initial_state, perturbation_rng
 from harness.tracker_process import TrackerFailed
 from trackers.protocol import (
+    KEYFRAME_RESET_EVERY,
+    PRIVILEGED_INPUTS,
     InitInfo,
     JointInfo,
-    LabelledObservation,
     Observation,
     PartEstimates,
+    PrivilegedInitInfo,
+    PrivilegedObservation,
     Tracker,
 )
 
@@ -42,7 +45,7 @@ class EpisodeResult:
             after a failure, which were not run).
         init: the perturbed initial state the tracker was given.
         reset_ns: wall time of ``reset``.
-        labelled: whether the tracker was handed the part labels (a privileged input).
+        handed_out: the privileged inputs the tracker was handed (its row's dagger).
         failed_at: the index into ``frames`` from which the tracker gave no valid answer (it
             raised, answered wrongly or its process ended), or None; from there on ``poses``
             and ``extents`` hold its last valid answer (PROTOCOL.md "Failures").
@@ -56,7 +59,7 @@ class EpisodeResult:
     step_ns: np.ndarray
     init: InitialState
     reset_ns: int = 0
-    labelled: bool = False
+    handed_out: frozenset[str] = frozenset()
     failed_at: int | None = None
     failure: str | None = None
     timed: bool = True
@@ -90,21 +93,31 @@ def initial_state(store: Store, video_id: str) -> InitialState:
 class VideoObservations:
     """The observations of the frames a tracker is served, loaded at once (not timed).
 
-    Only those frames are read, only from the ``obs`` group, plus ``gt/part_labels`` when
-    ``labelled`` is set (for a tracker that declares ``uses = {"part_labels"}``), each checked
-    against the checksums written with the video. Every array a
+    Only those frames are read, only from the ``obs`` group, plus what the tracker declared in
+    ``uses``: ``gt/part_labels`` of those frames, and for ``keyframe_reset`` the ground-truth
+    poses of every :data:`KEYFRAME_RESET_EVERY`-th served frame; each checked against the
+    checksums written with the video. Every array a
     tracker is handed holds its one frame, in memory of its own (no view of the video).
     """
 
-    def __init__(self, store: Store, video_id: str, labelled: bool, frames: np.ndarray) -> None:
+    def __init__(
+        self, store: Store, video_id: str, uses: frozenset[str], frames: np.ndarray
+    ) -> None:
         self._index = {int(t): i for i, t in enumerate(frames)}
+        self._uses = uses
         self._points = store.read(video_id, "obs/points", frames)
         self._mask = store.read(video_id, "obs/mask", frames)
         self._timestamps = store.read(video_id, "obs/timestamps", frames)
         unit = np.float32(store.video(video_id).depth_unit_m)
         self._depth = store.read(video_id, "obs/depth", frames).astype(np.float32) * unit
-        labels = store.read(video_id, "gt/part_labels", frames) if labelled else None
-        self._labels = labels
+        labelled = "part_labels" in uses
+        self._labels = store.read(video_id, "gt/part_labels", frames) if labelled else None
+        self._resets: dict[int, np.ndarray] = {}
+        if "keyframe_reset" in uses:
+            at = frames[KEYFRAME_RESET_EVERY::KEYFRAME_RESET_EVERY]
+            if len(at):
+                poses = store.read(video_id, "gt/poses", at)
+                self._resets = {int(t): poses[j] for j, t in enumerate(at)}
 
     def __getitem__(self, t: int) -> Observation:
         i = self._index[int(t)]
@@ -115,9 +128,15 @@ class VideoObservations:
             depth=_frame_copy(self._depth[i]),
             mask=_frame_copy(self._mask[i]),
         )
-        if self._labels is None:
+        if self._labels is None and "keyframe_reset" not in self._uses:
             return Observation(**fields)
-        return LabelledObservation(**fields, part_labels=_frame_copy(self._labels[i]))
+        labels = None if self._labels is None else _frame_copy(self._labels[i])
+        reset = self._resets.get(int(t))
+        return PrivilegedObservation(
+            **fields,
+            part_labels=labels,
+            keyframe_poses=None if reset is None else _frame_copy(reset),
+        )
 
 
 def check_estimates(est: object, n_parts: int) -> tuple[np.ndarray, np.ndarray]:
@@ -167,9 +186,23 @@ def run_episode(
     valid answer (the initial state, if it failed at ``reset``) is held for every later frame.
     """
     meta = store.video(video_id)
-    labelled = "part_labels" in getattr(tracker, "uses", frozenset())
+    uses = frozenset(getattr(tracker, "uses", frozenset())) & PRIVILEGED_INPUTS
+    failed_at, failure = None, None
+    canonical = None
+    if "canonical_parts" in uses:
+        if store.has(video_id, "gt/canonical_points"):
+            canonical = tuple(_frame_copy(c) for c in store.read(video_id, "gt/canonical_points"))
+        else:
+            failed_at, failure = (
+                1,
+                (
+                    "reset: the store has no canonical part points (gt/canonical_points); "
+                    "generate it again with this version to evaluate a canonical_parts tracker"
+                ),
+            )
+            uses = uses - {"canonical_parts"}
     frames = np.arange(0, meta.n_frames, frame_stride, dtype=np.int64)
-    observations = VideoObservations(store, video_id, labelled, frames)
+    observations = VideoObservations(store, video_id, uses, frames)
     init = initial_state(store, video_id)
     joints = tuple(
         JointInfo(
@@ -187,23 +220,27 @@ def run_episode(
     extents = np.empty((len(frames), n_parts, 3))
     step_ns = np.zeros(len(frames), dtype=np.int64)
     poses[0], extents[0] = init.poses, init.extents
-    failed_at, failure = None, None
+    common = dict(
+        dataset=str(store.attrs["dataset"]),
+        category=meta.category,
+        part_names=meta.parts,
+        joints=joints,
+        intrinsics=meta.intrinsics,
+        observation=observations[0],
+        part_poses=_readonly(init.poses.copy()),
+        part_extents=_readonly(init.extents.copy()),
+    )
+    info = (
+        InitInfo(**common)
+        if canonical is None
+        else PrivilegedInitInfo(**common, canonical_parts=canonical)
+    )
     start = time.perf_counter_ns()
-    try:
-        tracker.reset(
-            InitInfo(
-                dataset=str(store.attrs["dataset"]),
-                category=meta.category,
-                part_names=meta.parts,
-                joints=joints,
-                intrinsics=meta.intrinsics,
-                observation=observations[0],
-                part_poses=_readonly(init.poses.copy()),
-                part_extents=_readonly(init.extents.copy()),
-            )
-        )
-    except Exception as exc:  # recorded; the initial state is held
-        failed_at, failure = 1, f"reset: {_reason(exc)}"
+    if failed_at is None:
+        try:
+            tracker.reset(info)
+        except Exception as exc:  # recorded; the initial state is held
+            failed_at, failure = 1, f"reset: {_reason(exc)}"
     reset_ns = time.perf_counter_ns() - start
     for i, t in enumerate(frames[1:], start=1):
         if failed_at is not None:
@@ -220,6 +257,4 @@ def run_episode(
     if failed_at is not None:
         poses[failed_at:] = poses[failed_at - 1]
         extents[failed_at:] = extents[failed_at - 1]
-    return EpisodeResult(
-        frames, poses, extents, step_ns, init, reset_ns, labelled, failed_at, failure
-    )
+    return EpisodeResult(frames, poses, extents, step_ns, init, reset_ns, uses, failed_at, failure)

@@ -142,13 +142,14 @@ def run_eval_job(job: EvalJob) -> dict:
         init_axis_directions=result.init.axis_directions,
         init_axis_points=result.init.axis_points,
     )
-    rows = score_episode(store, job.video_id, job.method, result.labelled, result)
+    rows = score_episode(store, job.video_id, job.method, bool(result.handed_out), result)
     write_parquet(paths["parquet"], rows)
     status = {
         "status": "ok" if result.failure is None else "failed",
         "method": job.method,
         "video": job.video_id,
-        "privileged": result.labelled,
+        "privileged": bool(result.handed_out),
+        "privileged_inputs": sorted(result.handed_out),
         "reset_ms": round(result.reset_ns / 1e6, 3),
     }
     if result.failure is not None:

@@ -177,9 +177,10 @@ class TrackerProcess:
     @staticmethod
     def _frame(obs: Observation) -> tuple[dict, dict[str, np.ndarray]]:
         arrays = {"points": obs.points, "depth": obs.depth, "mask": obs.mask}
-        labels = getattr(obs, "part_labels", None)
-        if labels is not None:
-            arrays["part_labels"] = labels
+        for name in ("part_labels", "keyframe_poses"):
+            value = getattr(obs, name, None)
+            if value is not None:
+                arrays[name] = value
         return {"frame": obs.frame, "timestamp": obs.timestamp}, arrays
 
     def reset(self, init: InitInfo) -> None:
@@ -203,6 +204,10 @@ class TrackerProcess:
             part_extents=init.part_extents,
             axis_directions=np.array([j.axis_direction for j in init.joints]).reshape(-1, 3),
             axis_points=np.array([j.axis_point for j in init.joints]).reshape(-1, 3),
+            **{
+                f"canonical_{k}": points
+                for k, points in enumerate(getattr(init, "canonical_parts", None) or ())
+            },
         )
 
     def step(self, obs: Observation) -> PartEstimates:

@@ -6,12 +6,15 @@ run.json (docs/RESULTS.md), concatenates them and writes
 ```
 OUT/index.md                        links to everything below
 OUT/<table>.md|.csv|.html           table1, table2 (pm_videos), table3 (reart_videos),
-                                    table4 (robotarm_videos): whichever datasets are present
+                                    table4 (robotarm_videos), protocol_effect_<dataset> (each
+                                    of them): whichever datasets are present
 OUT/plots/<kind>_<dataset>.png      drift, errors, accuracy
 ```
 
 Table 2 is written whenever pm_videos is present, with the paper's ablation rows even when no
-ablation method was measured; its note lists the settings not measured here.
+ablation method was measured; its note lists the settings not measured here (honest and
+canonical). A protocol-effect table (:mod:`leaderboards.protocol_effect`) is written for each
+dataset present, with the paper's PPF-Tracker rows even when none of its methods was measured.
 
 The index ends with the rerun recordings (``.rrd``) given to :func:`write_leaderboards`, or
 added later by :func:`link_recordings` (``ppfbench reproduce`` records after the tables), each

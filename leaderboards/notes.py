@@ -11,7 +11,8 @@ from collections.abc import Mapping, Sequence
 
 from infra.machine import machine_line
 from leaderboards.assembly import LeaderboardTable
-from leaderboards.columns import SAMPLE
+from leaderboards.columns import SAMPLE, TIME_HERE, TIME_PAPER
+from leaderboards.conditions import CONDITION_GIST, PRIVILEGED_CONDITIONS, block_of
 from leaderboards.formatting import DAGGER
 from leaderboards.reported import PAPER_GPU, PART_ORDER_ASSUMPTION
 from leaderboards.rows import SOURCE_MEASURED
@@ -73,6 +74,18 @@ def sample_text(table: LeaderboardTable) -> str:
     return "; ".join(texts)
 
 
+def shows_times(table: LeaderboardTable) -> bool:
+    """Whether the table has a time column (ours or the paper's)."""
+    return bool({TIME_HERE.header, TIME_PAPER.header} & set(table.display.columns))
+
+
+def privileged_conditions(table: LeaderboardTable) -> list[str]:
+    """The privileged conditions (canonical, release) of the table's measured rows, in
+    :data:`~leaderboards.conditions.PRIVILEGED_CONDITIONS` order."""
+    blocks = set(table.cells["block"])
+    return [c for c in PRIVILEGED_CONDITIONS if block_of(True, c) in blocks]
+
+
 def note_lines(table: LeaderboardTable, runs: Sequence[Mapping]) -> list[str]:
     """The note beneath a table, one statement per line (Markdown inline syntax).
 
@@ -103,16 +116,24 @@ def note_lines(table: LeaderboardTable, runs: Sequence[Mapping]) -> list[str]:
         )
     machines = list(dict.fromkeys(machine_text(r.get("machine")) for r in mine))
     where = "; ".join(machines) if machines else "no measured run given"
-    lines.append(
-        "Timings: 'Time, here' is the median wall time of one tracker `step` per frame, in ms, "
-        f"on the machine named in run.json: {where}. The paper's times are s/frame on an "
-        f"{PAPER_GPU} (a GPU), shown converted to ms; the hardware differs, so times are not "
-        "comparable either."
-    )
+    if shows_times(table):
+        lines.append(
+            "Timings: 'Time, here' is the median wall time of one tracker `step` per frame, in "
+            f"ms, on the machine named in run.json: {where}. The paper's times are s/frame on "
+            f"an {PAPER_GPU} (a GPU), shown converted to ms; the hardware differs, so times are "
+            "not comparable either."
+        )
     lines.append(
         f"{DAGGER} marks methods that use ground-truth part labels (privileged inputs); they sit "
         "in their own block below the honest measured rows and are not ranked with them."
     )
+    conditions = privileged_conditions(table)
+    if conditions:
+        given = "; ".join(f"{c}: {CONDITION_GIST[c]}" for c in conditions)
+        lines.append(
+            f"{DAGGER} also marks rows under a privileged condition, each condition a block of "
+            f"its own below the honest rows ({given})."
+        )
     lines.append(
         "Errors are means over every scored frame (frame 0 is not) of every successful test "
         "video, per part: rotation as the unfolded geodesic angle in degrees, translation of the "

@@ -1,8 +1,9 @@
 """The rows of a table: the paper's (from reported_tables.csv) and ours (from summary.csv).
 
 A :class:`Row` holds one method's values on one category (table 2: one setting), in the units
-of the long form: degrees, metres, percent, milliseconds, counts of videos. Rows come in three
-blocks, never mixed: the paper's, the honest methods measured here, the privileged ones.
+of the long form: degrees, metres, percent, milliseconds, counts of videos. Rows come in blocks,
+never mixed: the paper's, the honest methods measured here, the privileged ones (by condition,
+:mod:`leaderboards.conditions`: canonical, release, then ground-truth part labels).
 """
 
 from __future__ import annotations
@@ -12,13 +13,19 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from leaderboards.conditions import BLOCK_MEASURED as BLOCK_MEASURED
+from leaderboards.conditions import BLOCK_PRIVILEGED as BLOCK_PRIVILEGED
+from leaderboards.conditions import (
+    PRIVILEGED_CONDITIONS,
+    block_of,
+    block_rank,
+    condition_of,
+)
 from leaderboards.formatting import DAGGER
 
 SOURCE_REPORTED = "reported (paper)"
 SOURCE_MEASURED = "measured here"
 BLOCK_REPORTED = "reported"
-BLOCK_MEASURED = "measured"
-BLOCK_PRIVILEGED = "measured, privileged"
 
 
 @dataclass(frozen=True)
@@ -27,14 +34,20 @@ class Row:
 
     Attributes:
         keys: the key columns (``Category``; table 2 also ``Study``, ``Setting``).
-        block: :data:`BLOCK_REPORTED`, :data:`BLOCK_MEASURED` or :data:`BLOCK_PRIVILEGED`.
+        block: :data:`BLOCK_REPORTED`, or a measured block
+            (:func:`leaderboards.conditions.block_of`: :data:`BLOCK_MEASURED`,
+            :data:`BLOCK_PRIVILEGED`, or that with the condition, "measured, privileged,
+            canonical").
         method: the method's name (the paper's or ours).
         label: the ``Method`` cell (the paper's rows say so; privileged ones get a dagger).
-        privileged: the method uses ground-truth part labels.
+        privileged: the method uses privileged inputs (ground-truth part labels, or the
+            canonical or release condition's ground truth).
         values: metric key -> a list per part, or one number per method; counts of videos
             (``n_videos``, ``n_failed_videos``, ``n_ok_videos``) and of scored frames of one
             part over all successful videos (``n_scored_frames``).
         part_names: per part, our part's name ("" for the paper's rows).
+        condition: a measured row's condition (``honest``, ``canonical``, ``release``;
+            :mod:`leaderboards.conditions`); "" for the paper's rows.
     """
 
     keys: dict[str, str]
@@ -44,6 +57,7 @@ class Row:
     privileged: bool
     values: dict[str, list[float] | float]
     part_names: list[str]
+    condition: str = ""
 
 
 def first_finite(values: pd.Series) -> float:
@@ -88,13 +102,18 @@ def reported_row(keys: dict[str, str], rows: pd.DataFrame, part_offset: int = 0)
 
 
 def measured_row(keys: dict[str, str], rows: pd.DataFrame) -> Row:
-    """One method's row from its summary rows on one category (one row per part)."""
+    """One method's row from its summary rows on one category (one row per part).
+
+    Its condition comes from the methods table; a canonical or release row is privileged (a
+    dagger) even if its summary rows were not marked so.
+    """
     rows = rows.sort_values("part")
     method = str(rows["method"].iloc[0])
-    privileged = is_true(rows["privileged"].iloc[0])
+    condition = condition_of(method)
+    privileged = is_true(rows["privileged"].iloc[0]) or condition in PRIVILEGED_CONDITIONS
     return Row(
         keys=keys,
-        block=BLOCK_PRIVILEGED if privileged else BLOCK_MEASURED,
+        block=block_of(privileged, condition),
         method=method,
         label=f"{method}{DAGGER}" if privileged else method,
         privileged=privileged,
@@ -111,6 +130,7 @@ def measured_row(keys: dict[str, str], rows: pd.DataFrame) -> Row:
             "n_scored_frames": first_finite(rows["n_frames"]),
         },
         part_names=[str(n) if isinstance(n, str) else "" for n in rows["part_name"]],
+        condition=condition,
     )
 
 
@@ -121,5 +141,6 @@ def measured_rows(keys: dict[str, str], summary: pd.DataFrame) -> list[Row]:
 
 
 def honest_first(rows: list[Row]) -> list[Row]:
-    """``rows`` with the privileged ones moved after the honest ones, each kept in order."""
-    return [r for r in rows if not r.privileged] + [r for r in rows if r.privileged]
+    """``rows`` grouped by block: the honest ones first, then the privileged ones by condition
+    (:data:`leaderboards.conditions.BLOCK_ORDER`), each block kept in order."""
+    return sorted(rows, key=lambda r: block_rank(r.block))

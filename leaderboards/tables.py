@@ -3,9 +3,11 @@
 Every table is built by a pure function from ``summary`` (the summary.csv of one or more results
 folders, concatenated; docs/RESULTS.md) and ``reported``
 (:func:`leaderboards.reported.load_reported`).
-Within each category (table 2: each study) the rows come in three blocks, never mixed: the
-paper's rows (source "reported (paper)"), then the honest methods measured here, then the
-privileged measured methods (marked with a dagger).
+Within each category (table 2: each study) the rows come in blocks, never mixed: the paper's
+rows (source "reported (paper)"), then the honest methods measured here, then the privileged
+measured methods (marked with a dagger), by condition (:mod:`leaderboards.conditions`: Table 2
+shows each setting measured under the honest and the canonical condition). The protocol-effect
+tables (:mod:`leaderboards.protocol_effect`) are built here too.
 
 The jobs around it are modules of their own: :mod:`leaderboards.columns` (what each column shows,
 in which unit), :mod:`leaderboards.rows` (the paper's rows and ours), :mod:`leaderboards.assembly`
@@ -22,8 +24,21 @@ import pandas as pd
 
 from leaderboards.assembly import LeaderboardTable, assemble, ordered_union, per_category_table
 from leaderboards.columns import TABLE1_METRICS, TABLE2_METRICS, TABLE3_METRICS, TABLE4_METRICS
+from leaderboards.conditions import CANONICAL, CONDITION_TEXT, HONEST
+from leaderboards.formatting import DAGGER
+from leaderboards.protocol_effect import PROTOCOL_SOURCES, protocol_effect
+from leaderboards.robot import (
+    as_paper_category,
+    measured_part_names,
+    offset_note,
+    part_offset,
+    reported_part_count,
+)
 from leaderboards.rows import Row, honest_first, measured_rows, reported_row
 from trackers.methods import methods_for_setting
+
+TABLE2_CONDITIONS: tuple[str, ...] = (HONEST, CANONICAL)
+"""The conditions Table 2's settings are measured under, in block order."""
 
 
 @dataclass(frozen=True)
@@ -42,9 +57,14 @@ class Ablation:
 
     @property
     def methods(self) -> tuple[str, ...]:
-        """Our method names that measure it (the methods table's ``table2``); the first present
-        in a results folder is used."""
+        """Our method names that measure it honestly (the methods table's ``table2``); the first
+        present in a results folder is used."""
         return methods_for_setting(self.study, self.setting)
+
+    def methods_under(self, condition: str) -> tuple[str, ...]:
+        """Our method names that measure it under ``condition`` (``honest``, ``canonical``);
+        the first present in a results folder is used."""
+        return methods_for_setting(self.study, self.setting, condition)
 
 
 ABLATIONS: tuple[Ablation, ...] = (
@@ -91,9 +111,11 @@ def table2(
     The paper does not name the category; its full-method row equals Table 1's dishwasher row,
     so it is filed as dishwasher (docs/PAPER.md). Measured rows come from the methods of
     :data:`ABLATIONS` that ``summary`` holds for ``dataset`` and ``category`` (any subset, none
-    included); the paper's rows are shown regardless. Columns: per-part rotation error (deg)
-    and translation error (cm), then 5deg5cm accuracy (%), lost share, failed videos, sample,
-    time (ms).
+    included), under each of :data:`TABLE2_CONDITIONS`: per study, the honest rows, then the
+    canonical ones (privileged: a dagger, a block of their own, long-form ``block``
+    "measured, privileged, canonical"); the paper's rows are shown regardless. Columns:
+    per-part rotation error (deg) and translation error (cm), then 5deg5cm accuracy (%), lost
+    share, failed videos, sample, time (ms).
 
     Args:
         summary: summary.csv rows.
@@ -105,7 +127,7 @@ def table2(
     meas = summary[(summary["dataset"] == dataset) & (summary["category"] == category)]
     present = set(meas["method"])
     rows: list[Row] = []
-    missing: list[str] = []
+    missing: dict[str, list[str]] = {c: [] for c in TABLE2_CONDITIONS}
     for study in dict.fromkeys(a.study for a in ABLATIONS):
         ablations = [a for a in ABLATIONS if a.study == study]
         measured: list[Row] = []
@@ -114,11 +136,13 @@ def table2(
             rep_rows = rep[rep["variant"] == a.variant]
             if len(rep_rows):
                 rows.append(reported_row(keys, rep_rows))
-            method = next((m for m in a.methods if m in present), None)
-            if method is None:
-                missing.append(f"{a.methods[0]} ({study.lower()}: {a.setting})")
-            else:
-                measured += measured_rows(keys, meas[meas["method"] == method])
+            for condition in TABLE2_CONDITIONS:
+                names = a.methods_under(condition)
+                method = next((m for m in names if m in present), None)
+                if method is None:
+                    missing[condition].append(f"{names[0]} ({study.lower()}: {a.setting})")
+                else:
+                    measured += measured_rows(keys, meas[meas["method"] == method])
         rows += honest_first(measured)
     notes = [
         "The paper does not name the category of its ablation; its full-method row equals its "
@@ -127,8 +151,23 @@ def table2(
         "ppf-tracker/kf-none, ppf-tracker/kf-fixed, ppf-tracker/kf-dynamic = the other settings "
         "(ppf-tracker stands for keyframe 'dynamic' when ppf-tracker/kf-dynamic is absent).",
     ]
-    if missing:
-        notes.append("Not measured here (no such results given): " + "; ".join(missing) + ".")
+    canonical = list(dict.fromkeys(r.method for r in rows if r.condition == CANONICAL))
+    if canonical:
+        notes.append(
+            f"{DAGGER} The canonical condition ({', '.join(canonical)}) measures the same "
+            f"settings where the tracker gets {CONDITION_TEXT[CANONICAL]}: privileged, so its "
+            "rows sit in their own block below the honest rows of each study."
+        )
+    if missing[HONEST]:
+        notes.append(
+            "Not measured here (no such results given): " + "; ".join(missing[HONEST]) + "."
+        )
+    if missing[CANONICAL]:
+        notes.append(
+            "Not measured here under the canonical condition (no such results given): "
+            + "; ".join(missing[CANONICAL])
+            + "."
+        )
     title = f"Table 2 — PPF-Tracker ablations ({category}), reported (paper) and measured here"
     return assemble(
         "table2", title, dataset, rows, TABLE2_METRICS, ("Category", "Study"), tuple(notes)
@@ -149,16 +188,6 @@ def table3(
     return per_category_table("table3", title, dataset, summary, reported, TABLE3_METRICS)
 
 
-def measured_part_names(summary: pd.DataFrame, dataset: str) -> list[str]:
-    """Our part names of ``dataset`` in part order (the first name seen for each index)."""
-    rows = summary[summary["dataset"] == dataset]
-    if not len(rows) or "part" not in rows:
-        return []
-    rows = rows.dropna(subset=["part"]).sort_values("part", kind="stable")
-    names = rows.drop_duplicates("part")["part_name"]
-    return [str(n) if isinstance(n, str) else "" for n in names]
-
-
 def table4(
     summary: pd.DataFrame, reported: pd.DataFrame, dataset: str = "robotarm_videos"
 ) -> LeaderboardTable:
@@ -175,22 +204,16 @@ def table4(
         dataset: the dataset of the measured rows.
     """
     rep = reported[reported["table"] == "table4"]
-    n_reported = int(rep.groupby("method")["part_index"].nunique().max()) if len(rep) else 0
+    n_reported = reported_part_count(rep)
     names = measured_part_names(summary, dataset)
-    offset = max(len(names) - n_reported, 0)
+    offset = part_offset(n_reported, names)
     notes: tuple[str, ...] = ()
     if offset:
         title = (
             f"Table 4 — RobotArm-Videos: the paper reports {n_reported} links, we measure "
             f"{len(names)}; reported (paper) and measured here"
         )
-        unmatched = ", ".join(names[:offset])
-        notes = (
-            f"The paper reports {n_reported} links; our robot has {len(names)} parts. Its values "
-            f"are read as our links {names[offset]} to {names[-1]}, and our first "
-            f"{'link' if offset == 1 else f'{offset} links'} ({unmatched}, the base) "
-            f'{"is" if offset == 1 else "are"} not in the paper: "–" in its row.',
-        )
+        notes = (offset_note(n_reported, names),)
     else:
         title = (
             f"Table 4 — RobotArm-Videos ({n_reported} links in the paper), reported (paper) "
@@ -198,8 +221,7 @@ def table4(
         )
     # The paper files its robot as one category, "robot_arm": show our robot (the Panda, or
     # whichever URDF made the store) under it, so measured rows sit beside the reported ones.
-    meas = summary[summary["dataset"] == dataset].copy()
-    meas["category"] = "robot_arm"
+    meas = as_paper_category(summary, dataset)
     rows: list[Row] = []
     for category in ordered_union(rep["category"], meas["category"]):
         keys = {"Category": category}
@@ -220,9 +242,13 @@ TABLE_DATASETS: dict[str, str] = {
 
 def build_tables(summary: pd.DataFrame, reported: pd.DataFrame) -> list[LeaderboardTable]:
     """Every table whose dataset ``summary`` holds (tables 1 and 2 for pm_videos: table 2 is
-    built even when no ablation was measured, with the paper's rows only and a note saying so).
+    built even when no ablation was measured, with the paper's rows only and a note saying so),
+    then one protocol-effect table per dataset present (:mod:`leaderboards.protocol_effect`),
+    in the order of :data:`~leaderboards.protocol_effect.PROTOCOL_SOURCES`.
     """
     datasets = set(summary["dataset"])
     builders = {"table1": table1, "table2": table2, "table3": table3, "table4": table4}
     wanted = [name for name in builders if TABLE_DATASETS[name] in datasets]
-    return [builders[name](summary, reported) for name in wanted]
+    tables = [builders[name](summary, reported) for name in wanted]
+    effect = [d for d in PROTOCOL_SOURCES if d in datasets]
+    return tables + [protocol_effect(summary, reported, d) for d in effect]

@@ -169,6 +169,7 @@ class PPFTracker:
         extents: np.ndarray,
         joints: list[Joint],
         timestamp: float | None = None,
+        canonical_models: list[np.ndarray] | None = None,
     ) -> None:
         """Start a video.
 
@@ -179,6 +180,9 @@ class PPFTracker:
             extents: (K, 3) initial extents, metres.
             joints: the kinematic tree, axes in the parent frames.
             timestamp: frame 0's time, seconds (None: no motion prior).
+            canonical_models: per part, (M, 3) surface points in the part frame, metres: the
+                part models, kept for the whole video (a privileged control: the paper's
+                canonical clouds); None: the models are built from the observations.
         """
         unknown = [n for n in part_names if n not in self.ckpt.part_names]
         if unknown:
@@ -204,8 +208,12 @@ class PPFTracker:
         self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
         self._thin_models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
         self._model_clouds: list[o3d.geometry.PointCloud] = [None] * self._n_parts  # type: ignore[list-item]
+        self._fixed_models = canonical_models is not None
         for k in range(self._n_parts):
-            self._set_model(k, cloud.points[labels == k])
+            if canonical_models is None:
+                self._set_model(k, cloud.points[labels == k])
+            else:
+                self._set_model(k, apply(self._poses[k], np.asarray(canonical_models[k], float)))
         self.keyframe_log: list[list[int]] = [[0] for _ in range(self._n_parts)]
         self._frame = 0
 
@@ -235,11 +243,25 @@ class PPFTracker:
             self._thin_model(k)
 
     def step(
-        self, points: np.ndarray, timestamp: float | None = None
+        self,
+        points: np.ndarray,
+        timestamp: float | None = None,
+        keyframe_poses: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Track one frame: (N, 3) camera-frame points and the frame's time (seconds; None:
-        no motion prior) -> (K, 4, 4) poses, (K, 3) extents."""
+        no motion prior) -> (K, 4, 4) poses, (K, 3) extents.
+
+        ``keyframe_poses`` (K, 4, 4), a privileged control (the authors' released evaluation):
+        the frame's ground-truth poses, which become every part's pose and keyframe."""
         self._frame += 1
+        if keyframe_poses is not None:
+            self._poses = np.asarray(keyframe_poses, np.float64).copy()
+            self._keyframes = self._poses.copy()
+            self._since[:] = 0
+            self._time = timestamp if timestamp is not None else self._time
+            for k in range(self._n_parts):
+                self.keyframe_log[k].append(self._frame)
+            return self._poses.copy(), self._extents.copy()
         points = self._without_support(points)
         cloud, feat, mask = self._encode(points)
         labels = self._segment(mask, self._model_distance(cloud.points))
@@ -381,7 +403,9 @@ class PPFTracker:
             )
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
                 self._keyframes[k] = self._poses[k]
-                if self.cfg.model_update == "fuse":
+                if self._fixed_models:
+                    pass  # the canonical model is the part's shape: nothing to add
+                elif self.cfg.model_update == "fuse":
                     self._fuse_model(k, local)
                 else:
                     self._set_model(k, observed[k])

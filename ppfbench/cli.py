@@ -503,6 +503,12 @@ def evaluate(
         external=external,
     )
     executor = None
+    if sandbox == "auto":
+        from harness.tracker_process import sandbox_available
+
+        can, why = sandbox_available()
+        if not can:
+            typer.echo(f"note: the trackers run without a sandbox here ({why})", err=True)
     try:
         check_request(cfg)  # before an executor (perhaps a Ray cluster) is started
         executor = _start_executor(executor_kind, workers, address)

@@ -15,7 +15,7 @@ from harness.episode import initial_state, run_episode
 from harness.runner import EvalConfig, EvaluationError, evaluate
 from metrics import rotation_error_deg
 from trackers.methods import MethodSpec, add_method, make_tracker
-from trackers.protocol import InitInfo, LabelledObservation, Observation, PartEstimates
+from trackers.protocol import InitInfo, Observation, PartEstimates, PrivilegedObservation
 
 SEEN: dict[str, list] = {}
 
@@ -114,7 +114,7 @@ def test_only_a_declared_privileged_tracker_gets_part_labels(tiny_store):
     SEEN.clear()
     run_episode(make_tracker("test-spy-labels"), store, vid)
     init, *steps = SEEN["test-spy-labels"]
-    assert isinstance(steps[0], LabelledObservation)
+    assert isinstance(steps[0], PrivilegedObservation)
     np.testing.assert_array_equal(steps[0].part_labels, store.ground_truth(vid)["part_labels"][1])
 
 
@@ -227,3 +227,51 @@ def test_bad_requests(tiny_store, tmp_path):
     with pytest.raises(EvaluationError, match="does not exist"):
         evaluate(EvalConfig(store=str(tmp_path / "none.zarr"), methods=("static",)), tmp_path / "r")
     assert not (tmp_path / "r").exists()
+
+
+class CanonicalSpy(SpyTracker):
+    uses = frozenset({"canonical_parts", "keyframe_reset"})
+
+
+add_method(MethodSpec("test-spy-canonical", CanonicalSpy, "test tracker"))
+
+
+def test_privileged_controls_reach_only_the_tracker_that_declares_them(tmp_path):
+    from datasets.config import SplitPlan, profile_config
+    from datasets.generate import generate
+    from trackers.protocol import KEYFRAME_RESET_EVERY, PrivilegedInitInfo
+
+    tiny_store = tmp_path / "long.zarr"  # 32 frames: two keyframe resets
+    cfg = profile_config(
+        "quick", categories=("laptop",), train=SplitPlan(0, 1, 32), test=SplitPlan(1, 1, 32)
+    )
+    generate(cfg, tiny_store)
+    store = open_store(tiny_store)
+    vid = store.videos(split="test")[0].video_id
+    SEEN.clear()
+    result = run_episode(make_tracker("test-spy-canonical"), store, vid)
+    init, *steps = SEEN["test-spy"]
+    assert isinstance(init, PrivilegedInitInfo)
+    truth = store.ground_truth(vid)
+    np.testing.assert_array_equal(np.stack(init.canonical_parts), truth["canonical_points"][:])
+    reset_at = [s.frame for s in steps if s.keyframe_poses is not None]
+    assert reset_at == [KEYFRAME_RESET_EVERY, 2 * KEYFRAME_RESET_EVERY]
+    for s in steps:
+        if s.keyframe_poses is not None:
+            np.testing.assert_array_equal(s.keyframe_poses, truth["poses"][s.frame])
+        assert s.part_labels is None  # not declared: not handed out
+    assert result.handed_out == {"canonical_parts", "keyframe_reset"}
+    # an honest tracker's types have no field for either
+    SEEN.clear()
+    run_episode(make_tracker("test-spy"), store, vid)
+    init, *steps = SEEN["test-spy"]
+    assert type(init) is InitInfo and all(type(s) is Observation for s in steps)
+    # a store without canonical points: the video fails in one sentence, nothing handed out
+    import shutil
+
+    old = tmp_path / "old.zarr"
+    shutil.copytree(tiny_store, old)
+    shutil.rmtree(old / "videos" / vid / "gt" / "canonical_points")
+    result = run_episode(make_tracker("test-spy-canonical"), open_store(old), vid)
+    assert "no canonical part points" in result.failure and result.failed_at == 1
+    assert result.handed_out == {"keyframe_reset"}

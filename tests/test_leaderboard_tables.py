@@ -24,6 +24,7 @@ from leaderboards.plots import (
     drift_figure,
     error_distributions_figure,
 )
+from leaderboards.protocol_effect import protocol_effect
 from leaderboards.reported import load_reported
 from leaderboards.rows import SOURCE_MEASURED, SOURCE_REPORTED
 from leaderboards.tables import table1, table2, table4
@@ -540,3 +541,200 @@ def test_written_notes_and_index_hold_no_absolute_path(tmp_path, monkeypatch, su
     assert "--data stores/pm_videos.zarr" not in note and "--data pm_videos.zarr" in note
     assert "--data s.zarr" in note  # the rebuilt command's absolute store: its name only
     assert "`data/results/pm_videos`" in (out / "index.md").read_text(encoding="utf-8")
+
+
+# ---------------------------------------------------------------- conditions: table 2, protocol
+
+CANONICAL_BLOCK = "measured, privileged, canonical"
+RELEASE_BLOCK = "measured, privileged, release"
+PAPER_PPF = "PPF-Tracker — reported (paper)"
+
+
+def _method_rows(method, privileged, category="dishwasher", parts=("body", "door"), rot=5.0):
+    return [
+        _summary_row(method, privileged, category, k, n, rot + k, 0.01 * (k + 1), 50.0)
+        for k, n in enumerate(parts)
+    ]
+
+
+def _conditions_summary(category="dishwasher", parts=("body", "door")) -> pd.DataFrame:
+    """Honest ppf-tracker and kf-none; their canonical twins; the release row; ICP with and
+    without ground-truth labels; each method's rotation error tells it apart. The privileged
+    rows come in another order than the tables' and mixed with the honest ones."""
+    methods = [
+        ("icp-oracle-seg", True, 4.0),
+        ("ppf-tracker/release", True, 1.0),
+        ("ppf-tracker/canonical", True, 2.0),
+        ("ppf-tracker", False, 5.0),
+        ("ppf-tracker/canonical/kf-none", True, 3.0),
+        ("ppf-tracker/kf-none", False, 9.0),
+        ("icp", False, 7.0),
+    ]
+    rows = [r for m, p, rot in methods for r in _method_rows(m, p, category, parts, rot)]
+    return pd.DataFrame(rows)
+
+
+def _blocks(table, category: str) -> list[tuple[str, str]]:
+    cells = table.cells[table.cells["category"] == category].drop_duplicates("row")
+    return list(zip(cells["method"], cells["block"], strict=True))
+
+
+def test_table2_shows_the_canonical_condition_in_its_own_block_with_a_dagger(reported):
+    t = table2(_conditions_summary(), reported)
+    d = t.display
+    on = d[(d["Study"] == "Kinematic constraints")]
+    assert on["Method"].tolist() == [
+        PAPER_PPF, PAPER_PPF, "ppf-tracker", "ppf-tracker/canonical†",
+    ]  # fmt: skip
+    keyframes = d[d["Study"] == "Keyframe selection"]
+    assert keyframes["Method"].tolist()[3:] == [
+        "ppf-tracker/kf-none", "ppf-tracker", "ppf-tracker/canonical/kf-none†",
+        "ppf-tracker/canonical†",
+    ]  # fmt: skip
+    assert keyframes["Setting"].tolist()[3:] == ["none", "dynamic", "none", "dynamic"]
+    assert _row_of(keyframes, "ppf-tracker/canonical/kf-none†")[ROT] == "3.0, 4.0"
+    # the long form carries the condition in `block`; privileged rows are marked so
+    canonical = t.cells[t.cells["block"] == CANONICAL_BLOCK]
+    assert set(canonical["method"]) == {"ppf-tracker/canonical", "ppf-tracker/canonical/kf-none"}
+    assert canonical["privileged"].all()
+    honest = t.cells[t.cells["block"] == "measured"]
+    assert set(honest["method"]) == {"ppf-tracker", "ppf-tracker/kf-none"}
+    assert not honest["privileged"].any()
+    assert "icp-oracle-seg" not in set(t.cells["method"])  # not an ablation
+    (note,) = [n for n in t.notes if n.startswith("† The canonical condition (")]
+    assert note.startswith("†") and "ground-truth surface points of each part" in note
+    assert "ppf-tracker/canonical, ppf-tracker/canonical/kf-none" in note
+    (absent,) = [n for n in t.notes if n.startswith("Not measured here under the canonical")]
+    assert "ppf-tracker/canonical/no-kin (kinematic constraints: off)" in absent
+    assert "ppf-tracker/canonical/kf-fixed (keyframe selection: fixed)" in absent
+    assert "kf-none" not in absent and "kinematic constraints: on" not in absent
+    assert "privileged condition" in table_note(t, [])
+
+
+def _row_of(display: pd.DataFrame, label: str) -> pd.Series:
+    hit = display[display["Method"] == label]
+    assert len(hit) == 1, f"{label}: {len(hit)} rows"
+    return hit.iloc[0]
+
+
+def test_a_canonical_row_gets_its_dagger_even_when_its_summary_does_not_say_privileged(reported):
+    t = table2(pd.DataFrame(_method_rows("ppf-tracker/canonical", False)), reported)
+    measured = t.display[t.display["Source"] == SOURCE_MEASURED]
+    assert measured["Method"].tolist() == ["ppf-tracker/canonical†"] * 2  # on; dynamic
+    assert set(t.cells.loc[t.cells["source"] == SOURCE_MEASURED, "block"]) == {CANONICAL_BLOCK}
+
+
+def test_table2_without_canonical_results_only_adds_what_is_not_measured(reported):
+    honest = pd.DataFrame(_method_rows("ppf-tracker/kf-none", False))
+    t = table2(honest, reported)
+    assert not t.display["Method"].str.endswith("†").any()
+    assert set(t.cells["block"]) == {"reported", "measured"}
+    assert not any(n.startswith("† The canonical condition") for n in t.notes)
+    (absent,) = [n for n in t.notes if n.startswith("Not measured here under the canonical")]
+    for name in (
+        "ppf-tracker/canonical/no-kin", "ppf-tracker/canonical (kinematic constraints: on)",
+        "ppf-tracker/canonical/kf-none", "ppf-tracker/canonical/kf-fixed",
+        "ppf-tracker/canonical/kf-dynamic",
+    ):  # fmt: skip
+        assert name in absent
+    assert "privileged condition" not in table_note(t, [])
+    # the honest note is as before, and comes first
+    notes = list(t.notes)
+    assert notes.index(next(n for n in notes if n.startswith("Not measured here ("))) < (
+        notes.index(absent)
+    )
+
+
+def test_the_protocol_effect_table_compares_the_paper_with_each_condition(reported):
+    summary = _conditions_summary("laptop", ("base", "lid"))
+    t = protocol_effect(summary, reported, "pm_videos")
+    assert t.name == "protocol_effect_pm_videos" and "PM-Videos" in t.title
+    laptop = t.display[t.display["Category"] == "laptop"]
+    assert laptop["Method"].tolist() == [
+        PAPER_PPF, "ppf-tracker", "ppf-tracker/canonical†", "ppf-tracker/release†",
+        "icp-oracle-seg†",
+    ]  # fmt: skip
+    assert list(t.display.columns) == [
+        "Category", "Method", "Source", ROT, TRANS, "5°5cm accuracy (%)",
+        "Lost, any part (% of videos)", FAILED, SAMPLE,
+    ]  # fmt: skip
+    paper = _row_of(laptop, PAPER_PPF)
+    assert paper[ROT] == "3.7, 4.5" and paper[TRANS] == "4.3, 5.5"  # Table 1's laptop row
+    assert _row_of(laptop, "ppf-tracker/release†")[ROT] == "1.0, 2.0"
+    assert _row_of(laptop, "ppf-tracker/canonical†")[TRANS] == "1.0, 2.0"  # cm
+    assert _blocks(t, "laptop") == [
+        ("PPF-Tracker", "reported"), ("ppf-tracker", "measured"),
+        ("ppf-tracker/canonical", CANONICAL_BLOCK), ("ppf-tracker/release", RELEASE_BLOCK),
+        ("icp-oracle-seg", "measured, privileged"),
+    ]  # fmt: skip
+    notes = "\n".join(t.notes)
+    assert "Table 1 PPF-Tracker row" in notes
+    assert "Honest condition (ppf-tracker): the tracker gets the protocol's inputs only" in notes
+    assert "† Canonical condition (ppf-tracker/canonical)" in notes
+    assert "ground-truth surface points of each part in its own frame" in notes
+    assert "ground-truth part poses every 15 frames" in notes and "released evaluation" in notes
+    # the paper's categories without measured rows show the paper's row only
+    assert _blocks(t, "drawer") == [("PPF-Tracker", "reported")]
+    (absent,) = [n for n in t.notes if n.startswith("Not measured here")]
+    assert "ppf-tracker (not on eyeglasses, dishwasher, scissors, drawer)" in absent
+    assert "Timings" not in table_note(t, [])  # no time column here
+
+
+def test_the_protocol_effect_table_leaves_out_absent_methods_and_says_so(reported):
+    only_icp = pd.DataFrame(_method_rows("icp", False, "laptop", ("base", "lid")))
+    t = protocol_effect(only_icp, reported, "pm_videos")
+    assert (t.display["Source"] == SOURCE_REPORTED).all()
+    assert t.display["Category"].tolist() == [
+        "laptop", "eyeglasses", "dishwasher", "scissors", "drawer",
+    ]  # fmt: skip
+    (absent,) = [n for n in t.notes if n.startswith("Not measured here")]
+    assert absent.endswith(
+        "left out: ppf-tracker; ppf-tracker/canonical; ppf-tracker/release; icp-oracle-seg."
+    )
+    # another name of the same configuration stands in for ppf-tracker
+    alias = pd.DataFrame(_method_rows("ppf-tracker/kf-dynamic", False, "laptop", ("base", "lid")))
+    t = protocol_effect(alias, reported, "pm_videos")
+    assert _blocks(t, "laptop") == [
+        ("PPF-Tracker", "reported"), ("ppf-tracker/kf-dynamic", "measured"),
+    ]  # fmt: skip
+    assert "ppf-tracker (not on" in next(n for n in t.notes if n.startswith("Not measured"))
+
+
+def test_the_protocol_effect_table_of_the_robot_lines_up_the_papers_links(reported):
+    summary = _conditions_summary("panda", tuple(PANDA)).assign(dataset="robotarm_videos")
+    t = protocol_effect(summary, reported, "robotarm_videos")
+    assert t.display["Category"].unique().tolist() == ["robot_arm"]
+    paper = _row_of(t.display, PAPER_PPF)
+    assert paper[ROT] == f"{DASH}, 0.08, 0.75, 2.26, 9.73, 13.55, 17.80, 19.43"
+    assert _row_of(t.display, "ppf-tracker/release†")[ROT].startswith("1.00, 2.00")
+    assert any("panda_link0" in n and "not in the paper" in n for n in t.notes)
+    assert "Table 4 PPF-Tracker row" in "\n".join(t.notes)
+
+
+def test_other_tables_put_each_privileged_condition_in_a_block_of_its_own(reported):
+    t = table1(_conditions_summary("laptop", ("base", "lid")), reported)
+    assert [b for _, b in _blocks(t, "laptop")][5:] == [
+        "measured", "measured", "measured", CANONICAL_BLOCK, CANONICAL_BLOCK, RELEASE_BLOCK,
+        "measured, privileged",
+    ]  # fmt: skip
+    note = table_note(t, [])
+    assert "privileged condition" in note and "release: those and the ground-truth poses" in note
+
+
+def test_written_leaderboards_hold_a_protocol_effect_table_listed_in_the_index(
+    results_dir, tmp_path
+):
+    summary = pd.read_csv(results_dir / "summary.csv")
+    extra = pd.DataFrame(_method_rows("ppf-tracker/canonical", True, "laptop", ("base", "lid")))
+    pd.concat([summary, extra]).to_csv(results_dir / "summary.csv", index=False)
+    out = tmp_path / "lb"
+    names = {p.name for p in write_leaderboards([results_dir], out)}
+    assert {f"protocol_effect_pm_videos.{ext}" for ext in ("md", "csv", "html")} <= names
+    assert "protocol_effect_reart_videos.md" not in names  # only the datasets present
+    index = (out / "index.md").read_text(encoding="utf-8")
+    assert "(protocol_effect_pm_videos.md)" in index
+    assert index.index("(table2.md)") < index.index("(protocol_effect_pm_videos.md)")
+    cells = pd.read_csv(out / "protocol_effect_pm_videos.csv")
+    assert set(cells.loc[cells["method"] == "ppf-tracker/canonical", "block"]) == {CANONICAL_BLOCK}
+    md = (out / "protocol_effect_pm_videos.md").read_text(encoding="utf-8")
+    assert "| ppf-tracker/canonical† |" in md and "Release condition" in md

@@ -101,6 +101,13 @@ def test_the_wire_carries_data_never_code():
         receive(forged)
 
 
+def _cmdline(process: psutil.Process) -> str:
+    try:
+        return " ".join(process.cmdline())
+    except psutil.Error:  # ended (or a zombie) meanwhile
+        return ""
+
+
 def _start(store, out, *extra):
     argv = [sys.executable, "-m", "ppfbench.cli", "evaluate", "--data", str(store)]
     argv += ["--methods", "test-sleeper", "--out", str(out), "--workers", "2", *extra]
@@ -110,7 +117,7 @@ def _start(store, out, *extra):
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # until both workers host a tracker process
         kids = psutil.Process(proc.pid).children(recursive=True)
-        if sum("trackers.worker" in " ".join(k.cmdline()) for k in kids if k.is_running()) >= 2:
+        if sum("trackers.worker" in _cmdline(k) for k in kids) >= 2:
             return proc, kids
         time.sleep(0.2)
     proc.kill()
@@ -122,7 +129,7 @@ def test_workers_and_tracker_processes_die_with_a_killed_driver(tiny_store, plug
     proc.kill()  # kill -9: nothing of the driver runs any more
     proc.wait()
     gone, alive = psutil.wait_procs(kids, timeout=15)
-    assert not alive, [" ".join(p.cmdline())[:120] for p in alive]
+    assert not alive, [_cmdline(p)[:120] for p in alive]
 
 
 def test_ctrl_c_prints_one_line(tiny_store, plugins, tmp_path):

@@ -47,6 +47,10 @@ class MethodSpec:
         same_as: another row's name when this row is the same configuration under a second
             name (it is then evaluated once, under one of the two names).
         table2: the (study, setting) pairs of the paper's Table 2 this row measures.
+        condition: what the tracker is given (docs/PROTOCOL.md): ``honest`` (the protocol's
+            inputs), ``canonical`` (also the ground-truth canonical part clouds) or ``release``
+            (canonical clouds and a ground-truth keyframe reset every 15 frames, the authors'
+            released evaluation); Table 2 and the protocol-effect table group rows by it.
         groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed),
             ``inspect`` (its worst videos are recorded for the rerun viewer).
     """
@@ -57,6 +61,7 @@ class MethodSpec:
     options: Mapping[str, Any] = field(default_factory=dict)
     same_as: str | None = None
     table2: tuple[tuple[str, str], ...] = ()
+    condition: str = "honest"
     groups: tuple[str, ...] = ("reproduce",)
 
 
@@ -65,8 +70,11 @@ _PPF_OPTIONS = {
     "keyframes": "dynamic",
     "keyframe_interval": 15,
     "kinematics": True,
+    "canonical": False,
+    "keyframe_reset": False,
     "checkpoints": None,  # None: the committed checkpoints (ppf_tracker/checkpoints)
 }
+_CANONICAL = {**_PPF_OPTIONS, "canonical": True}
 
 METHODS: tuple[MethodSpec, ...] = (
     MethodSpec(
@@ -107,6 +115,56 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: dynamic keyframes, no kinematic term in the refinement",
         {**_PPF_OPTIONS, "kinematics": False},
         table2=(("Kinematic constraints", "off"),),
+    ),
+    MethodSpec(
+        "ppf-tracker/canonical",
+        _PPF,
+        "PPF-Tracker whose part models are the ground-truth canonical part clouds (privileged)",
+        _CANONICAL,
+        table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
+        condition="canonical",
+    ),
+    MethodSpec(
+        "ppf-tracker/canonical/kf-none",
+        _PPF,
+        "ablation under the canonical condition: no keyframes (privileged)",
+        {**_CANONICAL, "keyframes": "none"},
+        table2=(("Keyframe selection", "none"),),
+        condition="canonical",
+    ),
+    MethodSpec(
+        "ppf-tracker/canonical/kf-fixed",
+        _PPF,
+        "ablation under the canonical condition: a keyframe every 15 frames (privileged)",
+        {**_CANONICAL, "keyframes": "fixed"},
+        table2=(("Keyframe selection", "fixed"),),
+        condition="canonical",
+    ),
+    MethodSpec(
+        "ppf-tracker/canonical/kf-dynamic",
+        _PPF,
+        "Table 2's dynamic-keyframe row under the canonical condition",
+        _CANONICAL,
+        same_as="ppf-tracker/canonical",
+        table2=(("Keyframe selection", "dynamic"),),
+        condition="canonical",
+        groups=(),
+    ),
+    MethodSpec(
+        "ppf-tracker/canonical/no-kin",
+        _PPF,
+        "ablation under the canonical condition: no kinematic term (privileged)",
+        {**_CANONICAL, "kinematics": False},
+        table2=(("Kinematic constraints", "off"),),
+        condition="canonical",
+    ),
+    MethodSpec(
+        "ppf-tracker/release",
+        _PPF,
+        "PPF-Tracker under the authors' released evaluation: canonical clouds and a "
+        "ground-truth keyframe reset every 15 frames (privileged)",
+        {**_CANONICAL, "keyframe_reset": True},
+        condition="release",
     ),
     MethodSpec(
         "icp",
@@ -217,10 +275,12 @@ def methods_in(group: str) -> tuple[str, ...]:
     return tuple(spec.name for spec in METHODS if group in spec.groups)
 
 
-def methods_for_setting(study: str, setting: str) -> tuple[str, ...]:
-    """Our method names that measure one of Table 2's settings; a second name of a configuration
-    comes before the configuration's own name."""
-    rows = [spec for spec in METHODS if (study, setting) in spec.table2]
+def methods_for_setting(study: str, setting: str, condition: str = "honest") -> tuple[str, ...]:
+    """Our method names that measure one of Table 2's settings under a condition; a second name
+    of a configuration comes before the configuration's own name."""
+    rows = [
+        spec for spec in METHODS if (study, setting) in spec.table2 and spec.condition == condition
+    ]
     return tuple(s.name for s in sorted(rows, key=lambda s: s.same_as is None))
 
 

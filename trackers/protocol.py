@@ -2,9 +2,9 @@
 
 The types carry exactly the fields PROTOCOL.md lists and nothing else: there is no field through
 which a ground-truth pose, part label, canonical shape, joint state or future frame could reach a
-tracker. The one privileged input, ground-truth per-point part labels, exists only on
-:class:`LabelledObservation`, which the harness builds only for a tracker that declares
-``uses = {"part_labels"}``.
+tracker. The privileged inputs (:data:`PRIVILEGED_INPUTS`) exist only on
+:class:`PrivilegedInitInfo` and :class:`PrivilegedObservation`, which the harness builds only for
+a tracker that declares them in ``uses``, and only with the inputs it declares.
 """
 
 from __future__ import annotations
@@ -16,8 +16,12 @@ import numpy as np
 
 from geometry.camera import Intrinsics
 
-PRIVILEGED_INPUTS = frozenset({"part_labels"})
-"""Every privileged input a tracker may declare in ``uses``."""
+PRIVILEGED_INPUTS = frozenset({"part_labels", "canonical_parts", "keyframe_reset"})
+"""Every privileged input a tracker may declare in ``uses`` (PROTOCOL.md "Privileged inputs")."""
+
+KEYFRAME_RESET_EVERY = 15
+"""``keyframe_reset``: the ground-truth poses arrive with every 15th served frame (as the
+authors' released evaluation resets its keyframes every 15 frames)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,14 +65,17 @@ class Observation:
 
 
 @dataclass(frozen=True, eq=False)
-class LabelledObservation(Observation):
-    """An observation with the privileged ground-truth part labels.
+class PrivilegedObservation(Observation):
+    """An observation with the privileged inputs its tracker declared (the others are None).
 
     Attributes:
-        part_labels: (N,) uint8, the part index of every point.
+        part_labels: (N,) uint8, the part index of every point (``part_labels``).
+        keyframe_poses: (K, 4, 4) float64 ground-truth camera_from_part of this frame, on every
+            :data:`KEYFRAME_RESET_EVERY`-th served frame only (``keyframe_reset``).
     """
 
-    part_labels: np.ndarray = None  # type: ignore[assignment]
+    part_labels: np.ndarray | None = None
+    keyframe_poses: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +89,7 @@ class InitInfo:
         part_names: K names in table order.
         joints: the kinematic tree (axes perturbed).
         intrinsics: the camera.
-        observation: frame 0 (a :class:`LabelledObservation` for a privileged tracker).
+        observation: frame 0 (a :class:`PrivilegedObservation` for a tracker of part labels).
         part_poses: (K, 4, 4) float64 camera_from_part at frame 0, **perturbed**.
         part_extents: (K, 3) float64 metres, **perturbed**.
     """
@@ -95,6 +102,18 @@ class InitInfo:
     observation: Observation
     part_poses: np.ndarray
     part_extents: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class PrivilegedInitInfo(InitInfo):
+    """``InitInfo`` with the privileged inputs its tracker declared.
+
+    Attributes:
+        canonical_parts: per part, (M, 3) float32 ground-truth surface points in the part's own
+            frame, metres (``canonical_parts``), or None.
+    """
+
+    canonical_parts: tuple[np.ndarray, ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)

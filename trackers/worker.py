@@ -20,9 +20,10 @@ from trackers.protocol import (
     PRIVILEGED_INPUTS,
     InitInfo,
     JointInfo,
-    LabelledObservation,
     Observation,
     PartEstimates,
+    PrivilegedInitInfo,
+    PrivilegedObservation,
 )
 from trackers.wire import receive, send
 
@@ -42,7 +43,8 @@ def checked_uses(uses: object) -> list[str]:
 
 
 def observation(fields: dict[str, Any], arrays: dict[str, np.ndarray]) -> Observation:
-    """An Observation (a LabelledObservation when labels were sent) from a message."""
+    """An Observation (a PrivilegedObservation when privileged inputs were sent) from a
+    message."""
     common = dict(
         frame=int(fields["frame"]),
         timestamp=float(fields["timestamp"]),
@@ -50,8 +52,12 @@ def observation(fields: dict[str, Any], arrays: dict[str, np.ndarray]) -> Observ
         depth=arrays["depth"],
         mask=arrays["mask"],
     )
-    if "part_labels" in arrays:
-        return LabelledObservation(**common, part_labels=arrays["part_labels"])
+    if "part_labels" in arrays or "keyframe_poses" in arrays:
+        return PrivilegedObservation(
+            **common,
+            part_labels=arrays.get("part_labels"),
+            keyframe_poses=arrays.get("keyframe_poses"),
+        )
     return Observation(**common)
 
 
@@ -68,7 +74,9 @@ def init_info(fields: dict[str, Any], arrays: dict[str, np.ndarray]) -> InitInfo
         )
         for i, j in enumerate(fields["joints"])
     )
-    return InitInfo(
+    keys = [f"canonical_{k}" for k in range(len(fields["part_names"]))]
+    canonical = tuple(arrays[k] for k in keys) if all(k in arrays for k in keys) else ()
+    info = dict(
         dataset=fields["dataset"],
         category=fields["category"],
         part_names=tuple(fields["part_names"]),
@@ -78,6 +86,9 @@ def init_info(fields: dict[str, Any], arrays: dict[str, np.ndarray]) -> InitInfo
         part_poses=arrays["part_poses"],
         part_extents=arrays["part_extents"],
     )
+    if canonical:
+        return PrivilegedInitInfo(**info, canonical_parts=canonical)
+    return InitInfo(**info)
 
 
 def _error(out: BinaryIO, exc: BaseException) -> None:
