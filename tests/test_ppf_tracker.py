@@ -34,7 +34,13 @@ SMALL = TrainConfig(
     source="store",
     warmup_steps=5,
 )
-PPF_METHODS = tuple(m for m in methods_in("reproduce") if m.startswith("ppf-tracker"))
+# every honest row, and release (canonical models plus keyframe resets: the canonical rows'
+# code paths); the canonical ablations add no code path of their own
+PPF_METHODS = tuple(
+    m
+    for m in methods_in("reproduce")
+    if m.startswith("ppf-tracker") and (m == "ppf-tracker/release" or "canonical" not in m)
+)
 
 
 @pytest.fixture(scope="module")
