@@ -125,7 +125,7 @@ def recordings_section(recordings: Sequence[Path], out: Path) -> str:
         "Rerun recordings of the worst videos (by mean rotation error) of the methods a user is "
         "likely to inspect, PPF-Tracker first: point cloud, true (green) and predicted (red) "
         "boxes, joint axes, error curves (rotation in °, translation in cm). Open one with "
-        "`rerun FILE.rrd`.",
+        "`.venv/bin/rerun FILE.rrd` (the viewer installed with ppfbench).",
         "",
     ]
     groups: dict[str, list[Path]] = {}
