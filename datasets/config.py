@@ -85,6 +85,8 @@ class GeneratorConfig:
         urdf: a robot's URDF (RobotArm-Videos): a path, or ``package:path`` inside an
             installed package; the robot is the dataset's only instance.
         merge_joints: the robot's joints merged into their parent part (gripper fingers).
+        package_path: folders holding ROS packages, for the URDF's ``package://`` mesh
+            references (the URDF's own package is found without it).
     """
 
     dataset: str = "pm_videos"
@@ -104,6 +106,7 @@ class GeneratorConfig:
     scene: SceneConfig = field(default_factory=SceneConfig)
     urdf: str | None = None
     merge_joints: tuple[str, ...] = ()
+    package_path: tuple[str, ...] = ()
 
 
 PROFILES = {

@@ -69,7 +69,12 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
         raise GenerationError("no category to generate")
     if cfg.urdf is not None:
         try:
-            load_urdf(resolve_urdf(cfg.urdf), cfg.categories[0], merge_joints=cfg.merge_joints)
+            load_urdf(
+                resolve_urdf(cfg.urdf),
+                cfg.categories[0],
+                merge_joints=cfg.merge_joints,
+                package_path=cfg.package_path,
+            )
         except (PartNetError, ValueError) as exc:
             raise GenerationError(str(exc)) from None
     elif cfg.partnet_root is None:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from datasets.mesh_refs import MeshRefError, resolve_mesh_ref
 from datasets.render.base import MeshArrays
 from geometry.joints import joint_motion
 from geometry.rigid import apply, from_urdf_origin, make_pose
@@ -126,11 +127,29 @@ def _origin(el: ET.Element | None) -> np.ndarray:
     return from_urdf_origin(_floats(el.get("xyz"), (0, 0, 0)), _floats(el.get("rpy"), (0, 0, 0)))
 
 
+def collada_unit(path: Path) -> float:
+    """Metres per unit of a COLLADA (``.dae``) file: its ``<asset><unit meter=...>``, 1 without
+    one. Gazebo and rviz scale a URDF's DAE meshes by it (trimesh does not); its ``<up_axis>``
+    is ignored, as rviz ignores it."""
+    try:
+        for _, el in ET.iterparse(path):
+            if el.tag.rsplit("}", 1)[-1] == "unit" and el.get("meter") is not None:
+                return float(el.get("meter"))
+            if el.tag.rsplit("}", 1)[-1] == "asset":
+                break
+    except (ET.ParseError, ValueError) as exc:
+        raise PartNetError(f"cannot read mesh {path}: {exc}") from exc
+    return 1.0
+
+
 def _load_mesh_file(path: Path, scale: np.ndarray) -> MeshArrays:
+    """A mesh file's vertices (metres, times the URDF's ``scale``) and faces."""
     try:
         mesh = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many types for unreadable files
         raise PartNetError(f"cannot read mesh {path}: {exc}") from exc
+    if path.suffix.lower() == ".dae":
+        scale = scale * collada_unit(path)
     vertices = np.asarray(mesh.vertices, dtype=np.float64) * scale
     return MeshArrays(vertices, np.asarray(mesh.faces, dtype=np.int32))
 
@@ -168,10 +187,10 @@ def _category_of(directory: Path) -> str | None:
 
 def _part_mesh(
     robot: ET.Element,
-    directory: Path,
     urdf_path: Path,
     members: tuple[str, ...],
     root_from_link: dict[str, np.ndarray],
+    package_path: tuple[str, ...],
 ) -> MeshArrays:
     """The visual meshes of a part's links, in the part's root-link frame."""
     meshes = []
@@ -182,9 +201,10 @@ def _part_mesh(
             if mesh_el is None:
                 continue
             scale = _floats(mesh_el.get("scale"), (1, 1, 1))
-            mesh_path = directory / mesh_el.get("filename")
-            if not mesh_path.is_file():
-                raise PartNetError(f"{urdf_path}: mesh {mesh_el.get('filename')} is missing")
+            try:
+                mesh_path = resolve_mesh_ref(mesh_el.get("filename", ""), urdf_path, package_path)
+            except MeshRefError as exc:
+                raise PartNetError(str(exc)) from None
             m = _load_mesh_file(mesh_path, scale)
             pose = root_from_link[link] @ _origin(visual.find("origin"))
             meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
@@ -222,8 +242,9 @@ def load_urdf(
     instance_id: str | None = None,
     labels: dict[str, str] | None = None,
     merge_joints: tuple[str, ...] = (),
+    package_path: tuple[str, ...] = (),
 ) -> ArticulatedObject:
-    """Read any URDF (meshes referenced relative to it) into an :class:`ArticulatedObject`.
+    """Read any URDF into an :class:`ArticulatedObject`.
 
     Args:
         urdf_path: the URDF file.
@@ -232,6 +253,8 @@ def load_urdf(
         labels: link name -> part name (PartNet-Mobility's semantics.txt); default link names.
         merge_joints: moving joints to treat as fixed at their rest state (for example a
             robot's finger joints, merged into its hand).
+        package_path: folders holding ROS packages, for ``package://`` mesh references
+            (:mod:`datasets.mesh_refs` says where a package is looked for).
 
     Raises:
         PartNetError: with one sentence saying what is missing or malformed.
@@ -301,7 +324,7 @@ def load_urdf(
     for proot in part_roots:
         members = tuple(n for n in order if part_root[n] == proot)
         parts.append(
-            (proot, members, _part_mesh(robot, directory, urdf_path, members, root_from_link))
+            (proot, members, _part_mesh(robot, urdf_path, members, root_from_link, package_path))
         )
     # Name: the semantic label of the first merged link that has one (PartNet's "base" has
     # none), else the root link's name; a label shared by several parts is numbered (drawer_0...).

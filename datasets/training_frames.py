@@ -95,7 +95,7 @@ class FrameSource:
         cfg = self.cfg
         if cfg.urdf is not None:
             path = resolve_urdf(cfg.urdf)
-            obj = load_urdf(path, self.category, instance, None, cfg.merge_joints)
+            obj = load_urdf(path, self.category, instance, None, cfg.merge_joints, cfg.package_path)
             directory = path
         elif cfg.partnet_root is not None:
             directory = str(Path(cfg.partnet_root) / instance)

@@ -155,7 +155,14 @@ def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
     if cfg.urdf is not None:
-        obj = load_urdf(job.object_dir, job.category, job.instance_id, None, cfg.merge_joints)
+        obj = load_urdf(
+            job.object_dir,
+            job.category,
+            job.instance_id,
+            None,
+            cfg.merge_joints,
+            cfg.package_path,
+        )
         kin = SapienKinematics(obj)
     else:
         obj, kin = _load_object(job.object_dir, job.category)

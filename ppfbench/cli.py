@@ -288,6 +288,13 @@ def generate_robotarm_videos(
         ),
     ] = None,
     category: Annotated[str | None, typer.Option(help="Name of the robot (with --urdf).")] = None,
+    package_path: Annotated[
+        str | None,
+        typer.Option(
+            help="With --urdf: folders holding the ROS packages its package:// meshes name, "
+            "separated by ':' (the URDF's own package is found without it)."
+        ),
+    ] = None,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
@@ -301,6 +308,11 @@ def generate_robotarm_videos(
             j.strip() for j in (merge_joints or "").split(",") if j.strip()
         )
         overrides["categories"] = (category or Path(urdf.split(":")[-1]).stem,)
+        overrides["package_path"] = tuple(
+            _absolute(p) for p in (package_path or "").split(":") if p.strip()
+        )
+    elif package_path is not None:
+        fail("--package-path goes with --urdf")
     _run_generation(
         "robotarm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
