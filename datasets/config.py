@@ -81,6 +81,9 @@ class GeneratorConfig:
         partnet_root: a directory of real PartNet-Mobility models to use instead of procedural
             objects (then ``categories`` has one entry and ``partnet_ids`` lists the models).
         partnet_ids: model directory names under ``partnet_root``.
+        train_ids, test_ids: with ``partnet_root``, the split given explicitly (a published
+            split list) instead of drawn by :func:`datasets.splits.split_instances`; the models
+            are then their union (``partnet_ids`` may be left empty).
         scene: surroundings, camera, sensor noise, motion.
         urdf: a robot's URDF (RobotArm-Videos): a path, or ``package:path`` inside an
             installed package; the robot is the dataset's only instance.
@@ -103,6 +106,8 @@ class GeneratorConfig:
     support_min_size: float = 1.2
     partnet_root: str | None = None
     partnet_ids: tuple[str, ...] = ()
+    train_ids: tuple[str, ...] = ()
+    test_ids: tuple[str, ...] = ()
     scene: SceneConfig = field(default_factory=SceneConfig)
     urdf: str | None = None
     merge_joints: tuple[str, ...] = ()

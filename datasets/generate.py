@@ -44,29 +44,51 @@ class GenerationError(ValueError):
 
 def _instance_ids(cfg: GeneratorConfig, category: str) -> list[str]:
     if cfg.partnet_root is not None:
-        return sorted(cfg.partnet_ids)
+        return sorted({*cfg.partnet_ids, *cfg.train_ids, *cfg.test_ids})
     if cfg.urdf is not None:
         return [Path(cfg.urdf.split(":")[-1]).stem]
     return [f"{i:04d}" for i in range(family(cfg.dataset).n_instances)]
 
 
 def _splits(cfg: GeneratorConfig, category: str) -> dict[str, list[str]]:
-    """Instances per split; a robot (one instance) is in both, its videos differ."""
+    """Instances per split: given (``train_ids``/``test_ids``) or drawn; a robot (one instance)
+    is in both, its videos differ."""
     ids = _instance_ids(cfg, category)
     if cfg.urdf is not None:
         return {"train": ids, "test": ids}
+    if cfg.train_ids or cfg.test_ids:
+        return {"train": sorted(cfg.train_ids), "test": sorted(cfg.test_ids)}
     return split_instances(category, ids)
+
+
+def split_notes(cfg: GeneratorConfig) -> list[str]:
+    """One line per split that has fewer instances than the profile's plan asks for (the plan
+    is a maximum: every instance of such a split gets its videos)."""
+    notes = []
+    for category in cfg.categories:
+        split = _splits(cfg, category)
+        for name, plan in (("train", cfg.train), ("test", cfg.test)):
+            have = split[name]
+            if plan.instances > len(have):
+                what = f"{len(have)} ({', '.join(have)}), each gets its videos" if have else "none"
+                notes.append(
+                    f"{category}: the {cfg.profile} profile asks for {plan.instances} {name} "
+                    f"instances, the split has {what}"
+                )
+    return notes
 
 
 def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> None:
     """Everything that can be checked before anything is written.
 
     Raises:
-        GenerationError: unknown category, bad PartNet-Mobility directory, too many instances
-            asked for, or an output path that cannot be written.
+        GenerationError: unknown category, bad PartNet-Mobility directory or split, a request
+            that makes no video, or an output path that cannot be written.
     """
     if not cfg.categories:
         raise GenerationError("no category to generate")
+    if (cfg.train_ids or cfg.test_ids) and cfg.partnet_root is None:
+        raise GenerationError("--train-ids and --test-ids go with --partnet-root")
     if cfg.urdf is not None:
         try:
             load_urdf(
@@ -88,23 +110,34 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
     else:
         if len(cfg.categories) != 1:
             raise GenerationError("with --partnet-root give exactly one --category")
-        if not cfg.partnet_ids:
-            raise GenerationError("with --partnet-root give the model ids (--ids)")
-        for model in cfg.partnet_ids:
+        if not _instance_ids(cfg, cfg.categories[0]):
+            raise GenerationError(
+                "with --partnet-root give the model ids (--ids, or --train-ids and --test-ids)"
+            )
+        both = sorted(set(cfg.train_ids) & set(cfg.test_ids))
+        if both:
+            raise GenerationError(f"model {both[0]} is in both --train-ids and --test-ids")
+        if (cfg.train_ids or cfg.test_ids) and cfg.partnet_ids:
+            stray = sorted(set(cfg.partnet_ids) - set(cfg.train_ids) - set(cfg.test_ids))
+            if stray:
+                raise GenerationError(
+                    f"model {stray[0]} of --ids is in neither --train-ids nor --test-ids"
+                )
+        for model in _instance_ids(cfg, cfg.categories[0]):
             try:
                 load_partnet(Path(cfg.partnet_root) / model, cfg.categories[0])
             except PartNetError as exc:
                 raise GenerationError(str(exc)) from None
-    for category in cfg.categories:
-        splits = _splits(cfg, category)
-        for name, plan in (("train", cfg.train), ("test", cfg.test)):
-            if plan.instances > len(splits[name]):
-                raise GenerationError(
-                    f"{category}: {plan.instances} {name} instances asked for, "
-                    f"the split has {len(splits[name])}"
-                )
-            if plan.instances and plan.frames < 2:
-                raise GenerationError("a video needs at least 2 frames")
+    for plan in (cfg.train, cfg.test):
+        if plan.instances and plan.frames < 2:
+            raise GenerationError("a video needs at least 2 frames")
+    videos = sum(
+        min(plan.instances, len(_splits(cfg, c)[name])) * plan.videos_per_instance
+        for c in cfg.categories
+        for name, plan in (("train", cfg.train), ("test", cfg.test))
+    )
+    if videos == 0:
+        raise GenerationError("the request makes no video (no instance in either split)")
     if cfg.renderer not in ("raycast", "sapien"):
         raise GenerationError(f"unknown renderer {cfg.renderer!r}; known: raycast, sapien")
     if cfg.renderer == "sapien":

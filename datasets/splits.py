@@ -21,14 +21,15 @@ def split_instances(
     Args:
         category: seeds the permutation (crc32 of the name).
         instance_ids: every instance of the category.
-        test_fraction: share of instances in the test split (at least one when there are two).
+        test_fraction: share of instances in the test split; the test split always has at least
+            one instance and, from two instances on, the train split too. A single instance is
+            a test instance: a store of one model is for evaluating a trained method.
     """
     ids = sorted(instance_ids)
     rng = np.random.default_rng(zlib.crc32(f"split:{category}".encode()))
     order = rng.permutation(len(ids))
     n_test = int(round(test_fraction * len(ids)))
-    if len(ids) >= 2:
-        n_test = min(max(n_test, 1), len(ids) - 1)
+    n_test = min(max(n_test, 1), max(len(ids) - 1, 1)) if ids else 0
     test = sorted(ids[i] for i in order[:n_test])
     train = sorted(ids[i] for i in order[n_test:])
     return {"train": train, "test": test}

@@ -190,6 +190,14 @@ def generate_pm_videos(
     ids: Annotated[
         str | None, typer.Option(help="Comma-separated model ids under --partnet-root.")
     ] = None,
+    train_ids: Annotated[
+        str | None,
+        typer.Option(help="With --partnet-root: the train split's model ids (a published list)."),
+    ] = None,
+    test_ids: Annotated[
+        str | None,
+        typer.Option(help="With --partnet-root: the test split's model ids (a published list)."),
+    ] = None,
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
     overrides: dict = {"seed": seed, "renderer": renderer}
@@ -200,10 +208,19 @@ def generate_pm_videos(
             fail("with --partnet-root give --category")
         overrides["partnet_root"] = str(partnet_root.resolve())
         overrides["categories"] = (category.lower(),)
-        overrides["partnet_ids"] = tuple(i.strip() for i in (ids or "").split(",") if i.strip())
+        overrides["partnet_ids"] = _names(ids)
+        overrides["train_ids"] = _names(train_ids)
+        overrides["test_ids"] = _names(test_ids)
+    elif train_ids or test_ids:
+        fail("--train-ids and --test-ids go with --partnet-root")
     _run_generation(
         "pm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
+
+
+def _names(text: str | None) -> tuple[str, ...]:
+    """A comma-separated list as a tuple, blanks dropped."""
+    return tuple(i.strip() for i in (text or "").split(",") if i.strip())
 
 
 def _run_generation(
@@ -218,13 +235,15 @@ def _run_generation(
 ) -> None:
     """Check the request, start the executor, generate, report."""
     from datasets.config import profile_config
-    from datasets.generate import GenerationError, check_request, generate
+    from datasets.generate import GenerationError, check_request, generate, split_notes
 
     try:
         cfg = profile_config(profile, dataset, **overrides)
         check_request(cfg, out)  # before an executor (perhaps a Ray cluster) is started
     except (ValueError, GenerationError) as exc:
         fail(str(exc))
+    for note in split_notes(cfg):
+        typer.echo(f"note: {note}", err=True)
     executor = _start_executor(executor_kind, workers, address)
     try:
         result = generate(

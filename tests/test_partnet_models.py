@@ -1,0 +1,98 @@
+"""Real PartNet-Mobility models, any number of them: the profile's instance counts are maxima,
+a single model is a test instance, and a published split list can be given."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from datasets.config import SplitPlan, profile_config
+from datasets.generate import GenerationError, generate, split_notes
+from datasets.splits import split_instances
+from datasets.store import open_store
+from ppfbench.cli import app
+from tests.urdf_fixtures import write_chain_model
+
+
+@pytest.fixture
+def models(tmp_path):
+    root = tmp_path / "partnet"
+    for model in ("9001", "9002", "9003"):
+        write_chain_model(root, model)
+    return root
+
+
+def _cfg(root, **kw):
+    base = dict(
+        categories=("storagefurniture",),
+        partnet_root=str(root),
+        train=SplitPlan(3, 1, 3),
+        test=SplitPlan(2, 1, 3),
+        n_points=256,
+    )
+    base.update(kw)
+    return profile_config("quick", **base)
+
+
+def test_split_keeps_a_test_instance_and_a_single_model_is_a_test_instance():
+    assert split_instances("laptop", ["a"]) == {"train": [], "test": ["a"]}
+    for n in range(2, 12):
+        split = split_instances("laptop", [f"{i:02d}" for i in range(n)])
+        assert len(split["test"]) >= 1 and len(split["train"]) >= 1
+        assert len(split["test"]) + len(split["train"]) == n
+    assert split_instances("laptop", []) == {"train": [], "test": []}
+
+
+def test_fewer_models_than_the_profile_asks_for_are_all_used_and_said_so(models, tmp_path):
+    cfg = _cfg(models, partnet_ids=("9001", "9002", "9003"))
+    notes = split_notes(cfg)
+    assert len(notes) == 2 and all(
+        n.startswith("storagefurniture: the quick profile") for n in notes
+    )
+    generate(cfg, tmp_path / "three.zarr")
+    store = open_store(tmp_path / "three.zarr")
+    splits = store.attrs["splits"]["storagefurniture"]
+    assert len(splits["test"]) == 1 and len(splits["train"]) == 2
+    assert len(store.videos(split="train")) == 2 and len(store.videos(split="test")) == 1
+
+
+def test_one_model_makes_a_store_of_test_videos(models, tmp_path):
+    cfg = _cfg(models, partnet_ids=("9002",))
+    assert any("train instances, the split has none" in n for n in split_notes(cfg))
+    generate(cfg, tmp_path / "one.zarr")
+    store = open_store(tmp_path / "one.zarr")
+    assert [v.split for v in store.videos()] == ["test"]
+    assert store.videos()[0].instance_id == "9002"
+
+
+def test_a_published_split_list_is_followed(models, tmp_path):
+    cfg = _cfg(models, train_ids=("9003",), test_ids=("9001", "9002"))
+    generate(cfg, tmp_path / "listed.zarr")
+    store = open_store(tmp_path / "listed.zarr")
+    assert store.attrs["splits"]["storagefurniture"] == {
+        "train": ["9003"],
+        "test": ["9001", "9002"],
+    }
+    assert sorted(v.instance_id for v in store.videos(split="test")) == ["9001", "9002"]
+    with pytest.raises(GenerationError, match="9001 is in both"):
+        generate(_cfg(models, train_ids=("9001",), test_ids=("9001",)), tmp_path / "x")
+    with pytest.raises(GenerationError, match="9003 of --ids is in neither"):
+        generate(
+            _cfg(models, partnet_ids=("9003",), train_ids=("9001",), test_ids=("9002",)),
+            tmp_path / "x",
+        )
+    with pytest.raises(GenerationError, match="go with --partnet-root"):
+        generate(profile_config("quick", test_ids=("1",)), tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_cli_prints_what_it_did_with_fewer_models(models, tmp_path):
+    out = tmp_path / "cli.zarr"
+    args = ["generate", "pm-videos", "--out", str(out), "--partnet-root", str(models)]
+    result = CliRunner().invoke(app, [*args, "--category", "storagefurniture", "--ids", "9001"])
+    assert result.exit_code == 0, result.output
+    assert "note: storagefurniture: the quick profile asks for 3 train instances" in result.output
+    result = CliRunner().invoke(
+        app, ["generate", "pm-videos", "--out", str(out), "--test-ids", "9001"]
+    )
+    assert result.exit_code == 2 and "go with --partnet-root" in result.output
