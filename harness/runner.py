@@ -44,7 +44,13 @@ from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
 from infra.provenance import provenance
 from infra.storage import Location
-from trackers.methods import UnknownMethodError, available, check_method, configuration_of
+from trackers.methods import (
+    UnknownMethodError,
+    available,
+    check_method,
+    check_store_for,
+    configuration_of,
+)
 
 SPLITS = ("train", "test")
 
@@ -195,10 +201,25 @@ def check_request(cfg: EvalConfig) -> list[str]:
         raise EvaluationError(f"unknown split {cfg.split!r}; known: {', '.join(SPLITS)}")
     if cfg.frame_stride < 1:
         raise EvaluationError("--frame-stride must be at least 1")
-    videos = [v.video_id for v in store.videos(split=cfg.split)]
-    if not videos:
+    metas = store.videos(split=cfg.split)
+    if not metas:
         raise EvaluationError(f"{cfg.store} has no {cfg.split} videos")
-    return videos
+    parts: dict[str, tuple[str, ...]] = {}
+    for v in metas:  # every part name of the category's videos, in first-seen order
+        parts[v.category] = tuple(dict.fromkeys((*parts.get(v.category, ()), *v.parts)))
+    for method in cfg.methods:
+        if method not in cfg.external:
+            try:
+                check_store_for(
+                    method,
+                    cfg.method_options.get(method, {}),
+                    store.attrs["dataset"],
+                    parts,
+                    cfg.store,
+                )
+            except ValueError as exc:
+                raise EvaluationError(f"{method}: {exc}") from None
+    return [v.video_id for v in metas]
 
 
 def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:

@@ -117,3 +117,49 @@ def update_manifest(key: str, entry: dict, manifest: Path = MANIFEST) -> None:
     data[key] = entry
     manifest.parent.mkdir(parents=True, exist_ok=True)
     manifest.write_text(json.dumps(dict(sorted(data.items())), indent=2) + "\n")
+
+
+def checkpoint_part_names(path: str | Path) -> tuple[str, ...]:
+    """The part names a checkpoint was trained on (read without building its network).
+
+    Raises:
+        CheckpointError: no such file, or not a checkpoint.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"no PPF-Tracker checkpoint at {path}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+        return tuple(payload["part_names"])
+    except Exception as exc:  # noqa: BLE001 - any corruption is the same user-facing error
+        raise CheckpointError(f"{path} is not a readable PPF-Tracker checkpoint ({exc})") from exc
+
+
+def check_store_checkpoints(
+    options: dict, dataset: str, parts: dict[str, tuple[str, ...]], store: str
+) -> None:
+    """Before an evaluation: every category of the store has a checkpoint in the folder of
+    ``options["checkpoints"]`` (None: the committed one) that knows the category's parts.
+
+    Raises:
+        CheckpointError: naming the ``ppfbench train`` command that makes the missing one.
+    """
+    folder = Path(options.get("checkpoints") or CHECKPOINT_DIR)
+    for category, names in sorted(parts.items()):
+        path = folder / dataset / f"{category}.pt"
+        make = (
+            f"make one with `ppfbench train --data {store} --category {category} "
+            f"--out CKPTS/{dataset}/{category}.pt` (a store with {category} train videos) and "
+            "evaluate with `--checkpoints CKPTS`"
+        )
+        if not path.is_file():
+            raise CheckpointError(
+                f"no PPF-Tracker checkpoint for {dataset}/{category} ({path}); {make}"
+            )
+        known = checkpoint_part_names(path)
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise CheckpointError(
+                f"the {dataset}/{category} checkpoint ({path}) has no part named "
+                f"{', '.join(unknown)} (it knows {', '.join(known)}); {make}"
+            )

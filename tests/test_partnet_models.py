@@ -96,3 +96,16 @@ def test_the_cli_prints_what_it_did_with_fewer_models(models, tmp_path):
         app, ["generate", "pm-videos", "--out", str(out), "--test-ids", "9001"]
     )
     assert result.exit_code == 2 and "go with --partnet-root" in result.output
+
+
+def test_a_category_without_a_checkpoint_names_the_train_command(models, tmp_path):
+    out = tmp_path / "furniture.zarr"
+    generate(_cfg(models, partnet_ids=("9001", "9002"), train=SplitPlan(0, 1, 3)), out)
+    results = tmp_path / "results"
+    result = CliRunner().invoke(
+        app, ["evaluate", "--data", str(out), "--methods", "icp,ppf-tracker", "--out", str(results)]
+    )
+    assert result.exit_code == 2
+    assert "no PPF-Tracker checkpoint for pm_videos/storagefurniture" in result.output
+    assert f"ppfbench train --data {out} --category storagefurniture" in result.output
+    assert not results.exists()  # refused before anything ran

@@ -53,6 +53,10 @@ class MethodSpec:
             released evaluation); Table 2 and the protocol-effect table group rows by it.
         groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed),
             ``inspect`` (its worst videos are recorded for the rerun viewer).
+        store_check: ``"module:function"`` that checks, before any video runs, that the
+            method can track a store's categories (PPF-Tracker: a checkpoint per category that
+            knows its parts); called as ``function(options, dataset, parts, store)`` and raises
+            ValueError with one sentence. None: nothing to check.
     """
 
     name: str
@@ -63,9 +67,11 @@ class MethodSpec:
     table2: tuple[tuple[str, str], ...] = ()
     condition: str = "honest"
     groups: tuple[str, ...] = ("reproduce",)
+    store_check: str | None = None
 
 
 _PPF = "baselines.ppf:PpfTracker"
+_PPF_CHECK = "ppf_tracker.checkpoint:check_store_checkpoints"
 _PPF_OPTIONS = {
     "keyframes": "dynamic",
     "keyframe_interval": 15,
@@ -84,6 +90,7 @@ METHODS: tuple[MethodSpec, ...] = (
         _PPF_OPTIONS,
         table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
         groups=("reproduce", "bench", "inspect"),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/kf-none",
@@ -92,6 +99,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_PPF_OPTIONS, "keyframes": "none"},
         table2=(("Keyframe selection", "none"),),
         groups=("reproduce", "bench"),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/kf-fixed",
@@ -99,6 +107,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: a new keyframe every 15 tracked frames",
         {**_PPF_OPTIONS, "keyframes": "fixed"},
         table2=(("Keyframe selection", "fixed"),),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/kf-dynamic",
@@ -108,6 +117,7 @@ METHODS: tuple[MethodSpec, ...] = (
         same_as="ppf-tracker",
         table2=(("Keyframe selection", "dynamic"),),
         groups=(),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/no-kin",
@@ -115,6 +125,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: dynamic keyframes, no kinematic term in the refinement",
         {**_PPF_OPTIONS, "kinematics": False},
         table2=(("Kinematic constraints", "off"),),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/canonical",
@@ -123,6 +134,7 @@ METHODS: tuple[MethodSpec, ...] = (
         _CANONICAL,
         table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
         condition="canonical",
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/canonical/kf-none",
@@ -131,6 +143,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "keyframes": "none"},
         table2=(("Keyframe selection", "none"),),
         condition="canonical",
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/canonical/kf-fixed",
@@ -139,6 +152,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "keyframes": "fixed"},
         table2=(("Keyframe selection", "fixed"),),
         condition="canonical",
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/canonical/kf-dynamic",
@@ -149,6 +163,7 @@ METHODS: tuple[MethodSpec, ...] = (
         table2=(("Keyframe selection", "dynamic"),),
         condition="canonical",
         groups=(),
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/canonical/no-kin",
@@ -157,6 +172,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "kinematics": False},
         table2=(("Kinematic constraints", "off"),),
         condition="canonical",
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "ppf-tracker/release",
@@ -165,6 +181,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ground-truth keyframe reset every 15 frames (privileged)",
         {**_CANONICAL, "keyframe_reset": True},
         condition="release",
+        store_check=_PPF_CHECK,
     ),
     MethodSpec(
         "icp",
@@ -268,6 +285,30 @@ def check_method(name: str, options: Mapping[str, Any]) -> None:
     unknown = set(options) - set(spec.options)
     if unknown:
         raise ValueError(f"method {name!r} has no option {', '.join(sorted(unknown))}")
+
+
+def check_store_for(
+    name: str,
+    options: Mapping[str, Any],
+    dataset: str,
+    parts: Mapping[str, tuple[str, ...]],
+    store: str,
+) -> None:
+    """Run the row's ``store_check`` (if it has one) on a store's categories.
+
+    Args:
+        name: the method.
+        options: the options it is evaluated with (the row's, changed by these).
+        dataset: the store's dataset name.
+        parts: category -> its part names, of the videos to be evaluated.
+        store: the store's path, for the commands a message names.
+
+    Raises:
+        ValueError: with one sentence.
+    """
+    spec = method_spec(name)
+    if spec.store_check is not None:
+        _resolve(spec.store_check)({**spec.options, **options}, dataset, parts, store)
 
 
 def methods_in(group: str) -> tuple[str, ...]:
