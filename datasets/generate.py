@@ -78,6 +78,33 @@ def split_notes(cfg: GeneratorConfig) -> list[str]:
     return notes
 
 
+def label_notes(cfg: GeneratorConfig) -> list[str]:
+    """With ``partnet_root``: one line per category whose models carry semantics labels the
+    part-name table (:mod:`datasets.part_names`) does not know."""
+    if cfg.partnet_root is None:
+        return []
+    category = cfg.categories[0]
+    unknown: dict[str, list[str]] = {}
+    for model in _instance_ids(cfg, category):
+        for label in load_partnet(Path(cfg.partnet_root) / model, category).unknown_labels:
+            unknown.setdefault(label, []).append(model)
+    if not unknown:
+        return []
+    listed = "; ".join(
+        f"{label} ({', '.join(models)})" for label, models in sorted(unknown.items())
+    )
+    return [
+        f"{category}: semantics labels the part-name table (docs/PROTOCOL.md) does not know: "
+        f"{listed}; those parts keep them as names"
+    ]
+
+
+def generation_notes(cfg: GeneratorConfig) -> list[str]:
+    """What a request will do that the user may not expect, one line each (printed before the
+    videos are made): fewer instances than the profile asks for, unknown part labels."""
+    return split_notes(cfg) + label_notes(cfg)
+
+
 def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> None:
     """Everything that can be checked before anything is written.
 

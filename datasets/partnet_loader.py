@@ -10,6 +10,7 @@ the joints appear in ``mobility.urdf`` (this is the part order of our tables).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -19,6 +20,7 @@ import numpy as np
 import trimesh
 
 from datasets.mesh_refs import MeshRefError, resolve_mesh_ref
+from datasets.part_names import name_parts
 from datasets.render.base import MeshArrays
 from geometry.joints import joint_motion
 from geometry.rigid import apply, from_urdf_origin, make_pose
@@ -90,6 +92,8 @@ class ArticulatedObject:
         joints: the moving joints, in URDF order.
         merged_joints: moving joints merged into their parent part, name -> the state they
             are held at.
+        unknown_labels: semantics labels the part-name table (:mod:`datasets.part_names`)
+            does not know for this category; those parts are named by their labels.
     """
 
     category: str
@@ -99,6 +103,7 @@ class ArticulatedObject:
     parts: tuple[Part, ...]
     joints: tuple[Joint, ...]
     merged_joints: dict[str, float] = field(default_factory=dict)
+    unknown_labels: tuple[str, ...] = ()
 
     @property
     def part_names(self) -> list[str]:
@@ -326,20 +331,12 @@ def load_urdf(
         parts.append(
             (proot, members, _part_mesh(robot, urdf_path, members, root_from_link, package_path))
         )
-    # Name: the semantic label of the first merged link that has one (PartNet's "base" has
-    # none), else the root link's name; a label shared by several parts is numbered (drawer_0...).
-    bases = [
-        next((labels[n] for n in members if n in labels), proot) for proot, members, _ in parts
+    # A part's label: the semantic label of the first merged link that has one (PartNet's
+    # "base" link has none).
+    part_labels = [
+        next((labels[n] for n in members if n in labels), None) for _, members, _ in parts
     ]
-    seen: dict[str, int] = {}
-    names = []
-    for base in bases:
-        names.append(f"{base}_{seen.get(base, 0)}" if bases.count(base) > 1 else base)
-        seen[base] = seen.get(base, 0) + 1
-    parts = [
-        Part(name, proot, members, mesh)
-        for name, (proot, members, mesh) in zip(names, parts, strict=True)
-    ]
+    parts = [Part(proot, proot, members, mesh) for proot, members, mesh in parts]
 
     index = {p.root_link: i for i, p in enumerate(parts)}
     joints = []
@@ -363,6 +360,8 @@ def load_urdf(
                 velocity=float(velocity) if velocity is not None else None,
             )
         )
+    names, unknown = _part_names(category, parts, part_labels, joints, bool(labels))
+    parts = [dataclasses.replace(p, name=name) for p, name in zip(parts, names, strict=True)]
     return ArticulatedObject(
         category,
         instance_id or urdf_path.stem,
@@ -371,6 +370,53 @@ def load_urdf(
         tuple(parts),
         tuple(joints),
         merged_joints=merged,
+        unknown_labels=tuple(unknown),
+    )
+
+
+def _part_names(
+    category: str,
+    parts: list[Part],
+    labels: list[str | None],
+    joints: list[Joint],
+    map_labels: bool,
+) -> tuple[list[str], list[str]]:
+    """Each part's name and the labels the part-name table does not know.
+
+    With ``map_labels`` (a PartNet-Mobility model) the table of :mod:`datasets.part_names`
+    names the labelled parts; a part it leaves unnamed is called by its label, else by its root
+    link, and a name shared by several parts is numbered (``drawer_0`` ...)."""
+    mapped: list[str | None] = [None] * len(parts)
+    unknown: list[str] = []
+    if map_labels:
+        mapped, unknown = name_parts(category, labels, _rest_centroids(parts, joints))
+    bases = [m or label or p.root_link for m, label, p in zip(mapped, labels, parts, strict=True)]
+    seen: dict[str, int] = {}
+    names = []
+    for base, m in zip(bases, mapped, strict=True):
+        numbered = m is None and bases.count(base) > 1
+        names.append(f"{base}_{seen.get(base, 0)}" if numbered else base)
+        seen[base] = seen.get(base, 0) + 1
+    return names, unknown
+
+
+def _rest_centroids(parts: list[Part], joints: list[Joint]) -> np.ndarray:
+    """(K, 3) float64: each part's mean mesh vertex in the root frame at the rest state."""
+    root_from_part: dict[int, np.ndarray] = {0: make_pose()}
+    while len(root_from_part) < len(parts):
+        grown = False
+        for j in joints:
+            if j.parent in root_from_part and j.child not in root_from_part:
+                motion = joint_motion(j.type, j.axis, np.zeros(3), j.rest)
+                root_from_part[j.child] = root_from_part[j.parent] @ j.parent_from_joint @ motion
+                grown = True
+        if not grown:
+            break
+    return np.array(
+        [
+            apply(root_from_part.get(i, make_pose()), p.mesh.vertices.mean(axis=0)[None])[0]
+            for i, p in enumerate(parts)
+        ]
     )
 
 

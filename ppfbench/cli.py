@@ -235,14 +235,14 @@ def _run_generation(
 ) -> None:
     """Check the request, start the executor, generate, report."""
     from datasets.config import profile_config
-    from datasets.generate import GenerationError, check_request, generate, split_notes
+    from datasets.generate import GenerationError, check_request, generate, generation_notes
 
     try:
         cfg = profile_config(profile, dataset, **overrides)
         check_request(cfg, out)  # before an executor (perhaps a Ray cluster) is started
     except (ValueError, GenerationError) as exc:
         fail(str(exc))
-    for note in split_notes(cfg):
+    for note in generation_notes(cfg):
         typer.echo(f"note: {note}", err=True)
     executor = _start_executor(executor_kind, workers, address)
     try:
