@@ -60,6 +60,13 @@ class PpfTracker:
         )
         self.checkpoints = str(checkpoints or CHECKPOINT_DIR)
 
+    @property
+    def stage_frames(self) -> list[dict[str, float]]:
+        """Milliseconds per stage of every tracked frame of the current video
+        (:mod:`ppf_tracker.stage_clock`; ``make bench`` prints their medians)."""
+        tracker = getattr(self, "_tracker", None)
+        return list(tracker.clock.frames) if tracker is not None else []
+
     def reset(self, init: InitInfo) -> None:
         ckpt = _checkpoint(self.checkpoints, init.dataset, init.category)
         self._tracker = PPFTracker(ckpt, self.config.for_dataset(init.dataset))

@@ -51,6 +51,7 @@ from ppf_tracker.refine import (
     thin_model,
 )
 from ppf_tracker.segmentation import assign_points
+from ppf_tracker.stage_clock import StageClock
 from ppf_tracker.support import support_points
 from ppf_tracker.voting import VoteConfig, vote_pose
 
@@ -143,11 +144,14 @@ class PPFTracker:
     def __init__(self, checkpoint: Checkpoint, config: TrackerConfig | None = None) -> None:
         self.ckpt = checkpoint
         self.cfg = config or TrackerConfig()
+        self.clock = StageClock()
 
     # -- network ---------------------------------------------------------------------------
     def _encode(self, points: np.ndarray):
-        cloud = cloud_inputs(points, self.cfg.points, self._rng, self.ckpt.net_config)
-        feat, mask = encode_cloud(self.ckpt.net, cloud)
+        with self.clock("inputs"):
+            cloud = cloud_inputs(points, self.cfg.points, self._rng, self.ckpt.net_config)
+        with self.clock("encoder"):
+            feat, mask = encode_cloud(self.ckpt.net, cloud)
         return cloud, feat, mask[:, self._net_parts]
 
     def _segment(self, mask: np.ndarray, distance: np.ndarray) -> np.ndarray:
@@ -190,6 +194,7 @@ class PPFTracker:
                 f"the {self.ckpt.category} checkpoint has no part named {', '.join(unknown)}"
             )
         torch.set_num_threads(self.cfg.threads)
+        self.clock = StageClock()  # this video's stage times (reset's own work is not timed)
         self._rng = np.random.default_rng(self.cfg.seed)
         self._net_parts = np.array([self.ckpt.part_names.index(n) for n in part_names])
         self._n_parts = len(part_names)
@@ -262,31 +267,42 @@ class PPFTracker:
             for k in range(self._n_parts):
                 self.keyframe_log[k].append(self._frame)
             return self._poses.copy(), self._extents.copy()
-        points = self._without_support(points)
+        clock = self.clock
+        clock.new_frame()
+        with clock("support"):
+            points = self._without_support(points)
         cloud, feat, mask = self._encode(points)
-        labels = self._segment(mask, self._model_distance(cloud.points))
-        pairs = pair_inputs(
-            cloud,
-            labels,
-            self._n_parts,
-            self.cfg.pairs_per_part,
-            self.cfg.min_part_points,
-            self._rng,
-        )
+        with clock("segmentation"):
+            labels = self._segment(mask, self._model_distance(cloud.points))
+        with clock("pairs"):
+            pairs = pair_inputs(
+                cloud,
+                labels,
+                self._n_parts,
+                self.cfg.pairs_per_part,
+                self.cfg.min_part_points,
+                self._rng,
+            )
         votes = self._poses.copy()
         if len(pairs.part):
-            dist = pair_distributions(self.ckpt.net, self.ckpt.bins, feat, pairs, self._net_parts)
-            for k in np.unique(pairs.part):
-                sel = pairs.part == k
-                votes[k] = self._vote(k, cloud.points, pairs.index[sel], dist, sel)
-                predicted = self.ckpt.mean_extents[self._net_parts[k]] * np.exp(
-                    np.average(dist.gamma[sel], axis=0, weights=dist.weights[sel])
+            with clock("pair_head"):
+                dist = pair_distributions(
+                    self.ckpt.net, self.ckpt.bins, feat, pairs, self._net_parts
                 )
-                m = self.cfg.extent_momentum
-                self._extents[k] = m * self._extents[k] + (1 - m) * predicted
-        observed = self._observed_parts(points, cloud, labels)
+            with clock("voting"):
+                for k in np.unique(pairs.part):
+                    sel = pairs.part == k
+                    votes[k] = self._vote(k, cloud.points, pairs.index[sel], dist, sel)
+                    predicted = self.ckpt.mean_extents[self._net_parts[k]] * np.exp(
+                        np.average(dist.gamma[sel], axis=0, weights=dist.weights[sel])
+                    )
+                    m = self.cfg.extent_momentum
+                    self._extents[k] = m * self._extents[k] + (1 - m) * predicted
+        with clock("observed"):
+            observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
-        start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
+        with clock("icp_align"):
+            start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
         previous = self._poses
         motion = self._motion_weights(timestamp)
 
@@ -303,11 +319,12 @@ class PPFTracker:
                 motion_weights=motion,
             )
 
-        self._poses, energy = refine(start)
-        if self.cfg.restart_from_votes:  # a second start: the votes (a lost part is re-found)
-            from_votes, energy_votes = refine(votes)
-            if energy_votes < energy:
-                self._poses = from_votes
+        with clock("refinement"):
+            self._poses, energy = refine(start)
+            if self.cfg.restart_from_votes:  # a second start: the votes (a lost part is re-found)
+                from_votes, energy_votes = refine(votes)
+                if energy_votes < energy:
+                    self._poses = from_votes
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
 
@@ -394,20 +411,22 @@ class PPFTracker:
         for k in range(self._n_parts):
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
-            local = apply(invert(self._poses[k]), observed[k])  # in the part frame
-            model = self._models[k]
-            energy = (
-                keyframe_energy(model.points, local, model.tree)
-                if self.cfg.keyframes.mode == "dynamic"
-                else 0.0
-            )
+            with self.clock("keyframe_energy"):
+                local = apply(invert(self._poses[k]), observed[k])  # in the part frame
+                model = self._models[k]
+                energy = (
+                    keyframe_energy(model.points, local, model.tree)
+                    if self.cfg.keyframes.mode == "dynamic"
+                    else 0.0
+                )
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
                 self._keyframes[k] = self._poses[k]
-                if self._fixed_models:
-                    pass  # the canonical model is the part's shape: nothing to add
-                elif self.cfg.model_update == "fuse":
-                    self._fuse_model(k, local)
-                else:
-                    self._set_model(k, observed[k])
+                with self.clock("model_fusion"):
+                    if self._fixed_models:
+                        pass  # the canonical model is the part's shape: nothing to add
+                    elif self.cfg.model_update == "fuse":
+                        self._fuse_model(k, local)
+                    else:
+                        self._set_model(k, observed[k])
                 self._since[k] = 0
                 self.keyframe_log[k].append(self._frame)

@@ -115,16 +115,26 @@ def _track_one(args: tuple[str, str, str]) -> dict:
 
     store_path, method, _ = args
     store = open_store(store_path)
-    step_ns = []
+    step_ns, stages = [], []
     for info in store.videos(split="test"):
-        result = run_episode(make_tracker(method), store, info.video_id)
+        tracker = make_tracker(method)
+        result = run_episode(tracker, store, info.video_id)
         step_ns.append((info.category, result.step_ns[1:]))
-    by_category = {}
+        stages += [(info.category, f) for f in getattr(tracker, "stage_frames", [])]
+    by_category, stage_ms = {}, {}
     for category in sorted({c for c, _ in step_ns}):
         ns = np.concatenate([s for c, s in step_ns if c == category])
         by_category[category] = timing_summary(ns)
+        frames = [f for c, f in stages if c == category]
+        if frames:
+            stage_ms[category] = {k: float(np.median([f[k] for f in frames])) for k in frames[0]}
+            stage_ms[category]["sum_of_medians"] = float(sum(stage_ms[category].values()))
+            stage_ms[category]["median_total"] = by_category[category]["median_ms"]
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    return {"method": method, "categories": by_category, "peak_rss_mib": round(peak_mib, 1)}
+    row = {"method": method, "categories": by_category, "peak_rss_mib": round(peak_mib, 1)}
+    if stage_ms:
+        row["stage_median_ms"] = stage_ms
+    return row
 
 
 def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
@@ -146,6 +156,23 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
                 f"p95 {t['p95_ms']:7.1f} ms  peak {row['peak_rss_mib']:.0f} MiB"
             )
     return rows
+
+
+def print_stage_profile(rows: list[dict], method: str = "ppf-tracker") -> None:
+    """The per-stage table of ``method``: median ms of each stage per category, the sum of
+    those medians and the measured median per-frame total (the harness's step time)."""
+    row = next((r for r in rows if r["method"] == method and "stage_median_ms" in r), None)
+    if row is None:
+        return
+    table = row["stage_median_ms"]
+    categories = sorted(table)
+    print(f"{method} per stage, median ms per frame (ppf_tracker/stage_clock.py):")
+    print(f"  {'stage':<16}" + "".join(f"{c:>12}" for c in categories))
+    for stage in next(iter(table.values())):
+        label = {"sum_of_medians": "sum of medians", "median_total": "measured total"}.get(
+            stage, stage
+        )
+        print(f"  {label:<16}" + "".join(f"{table[c][stage]:12.1f}" for c in categories))
 
 
 def bench_isolation(frames: int) -> list[dict]:
@@ -279,6 +306,7 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
             f"  {r['category']:<12} {r['median_ms']:7.1f} ms  = {r['ratio_to_icp']:.1f} x icp  "
             f"({verdict} the {r['target_ms']:.0f} ms target)"
         )
+    print_stage_profile(result["trackers"])
     print("tracker isolation (static, one laptop video; a frame of 3072 points and 640x480 depth):")
     result["isolation"] = bench_isolation(min(frames, 50))
     print(f"executors (10 videos of {frames} frames, all five categories; Ray started locally):")

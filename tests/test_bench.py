@@ -37,3 +37,32 @@ def test_speed_ratios_against_icp_of_the_same_run():
     assert out["drawer"]["ratio_to_icp"] is None  # icp has no drawer in this run
     assert out["drawer"]["target_ms"] == 160.0
     assert speed_ratios(rows[:1]) == []
+
+
+def test_ppf_tracker_stage_times_cover_each_frame_within_its_step(tiny_store, capsys):
+    from datasets.store import open_store
+    from harness.episode import run_episode
+    from ppf_tracker.stage_clock import STAGES
+    from ppfbench.bench import print_stage_profile
+    from trackers.methods import make_tracker
+
+    store = open_store(tiny_store)
+    video = store.videos(split="test", category="laptop")[0]
+    tracker = make_tracker("ppf-tracker")
+    result = run_episode(tracker, store, video.video_id)
+    frames = tracker.stage_frames
+    assert len(frames) == video.n_frames - 1 and all(tuple(f) == STAGES for f in frames)
+    for f, ns in zip(frames, result.step_ns[1:], strict=True):
+        assert 0 < sum(f.values()) <= ns / 1e6  # the stages run inside the step
+        assert f["encoder"] > 0 and f["refinement"] > 0
+    rows = [
+        {
+            "method": "ppf-tracker",
+            "stage_median_ms": {
+                "laptop": {**frames[0], "sum_of_medians": 1.0, "median_total": 2.0}
+            },
+        }
+    ]
+    print_stage_profile(rows)
+    out = capsys.readouterr().out
+    assert "measured total" in out and "icp_align" in out
