@@ -8,6 +8,8 @@ OUT/index.md                        links to everything below
 OUT/<table>.md|.csv|.html           table1, table2 (pm_videos), table3 (reart_videos),
                                     table4 (robotarm_videos), protocol_effect_<dataset> (each
                                     of them): whichever datasets are present
+OUT/means.md                        means over category-parts per dataset and method
+                                    (:mod:`leaderboards.means`), beside the paper's row
 OUT/plots/<kind>_<dataset>.png      drift, errors, accuracy
 ```
 
@@ -35,6 +37,7 @@ import pandas as pd
 from harness.results_io import read_csv, read_json, read_parquet
 from infra.storage import Location
 from leaderboards.assembly import LeaderboardTable
+from leaderboards.means import means_markdown
 from leaderboards.notes import run_dataset
 from leaderboards.paths import shown_run
 from leaderboards.plots import write_plots
@@ -43,6 +46,7 @@ from leaderboards.tables import build_tables
 from leaderboards.writers import write_table
 
 INDEX = "index.md"
+MEANS = "means.md"
 RECORDINGS_HEADING = "## Recordings"
 """The index's last section; :func:`link_recordings` replaces it."""
 
@@ -165,6 +169,7 @@ def index_markdown(
     for t in tables:
         links = " · ".join(f"[{ext}]({t.name}.{ext})" for ext in ("md", "csv", "html"))
         lines.append(f"- {t.title}: {links}")
+    lines.append(f"- Means over category-parts, per dataset and method: [md]({MEANS})")
     lines += [
         "",
         "Reported rows are the paper's numbers, on the authors' data, which are not public; "
@@ -228,6 +233,8 @@ def write_leaderboards(
     written: list[Path] = []
     for table in tables:
         written += write_table(table, shown, out)
+    (out / MEANS).write_text(means_markdown(summary, load_reported()), encoding="utf-8")
+    written.append(out / MEANS)
     plots = write_plots(per_frame, out / "plots")
     index = out / INDEX
     index.write_text(index_markdown(tables, plots, shown, out, recordings), encoding="utf-8")

@@ -738,3 +738,32 @@ def test_written_leaderboards_hold_a_protocol_effect_table_listed_in_the_index(
     assert set(cells.loc[cells["method"] == "ppf-tracker/canonical", "block"]) == {CANONICAL_BLOCK}
     md = (out / "protocol_effect_pm_videos.md").read_text(encoding="utf-8")
     assert "| ppf-tracker/canonical† |" in md and "Release condition" in md
+
+
+def test_means_weigh_every_category_part_the_same_and_stand_beside_the_paper(summary, reported):
+    from leaderboards.means import means_markdown, method_means, reported_means
+
+    rows = summary.to_dict("records") + [
+        _summary_row("icp", False, "drawer", 0, "body", 10.0, 0.1, 1.0, n_videos=6,
+                     lost_any_share=1.0, median_ms=30.0),
+    ]  # fmt: skip
+    means = method_means(pd.DataFrame(rows)).set_index("method")
+    assert means.loc["icp", "rot_err_deg"] == pytest.approx((1.23 + 4.56 + 10.0) / 3)
+    assert means.loc["icp", "trans_err_cm"] == pytest.approx(100 * (0.0123 + 0.0456 + 0.1) / 3)
+    assert means.loc["icp", "lost_any_share"] == pytest.approx((0.5 * 2 + 1.0 * 6) / 8)
+    assert means.loc["icp", "n_failed"] == 1 and means.loc["icp", "n_videos"] == 8
+    assert means.loc["icp", "median_ms"] == pytest.approx((12.3 + 30.0) / 2)
+    assert bool(means.loc["oracle", "privileged"]) and not bool(means.loc["icp", "privileged"])
+    paper = reported_means(reported)["pm_videos"]
+    ppf = reported[(reported["table"] == "table1") & (reported["method"] == "PPF-Tracker")]
+    assert paper["rot_err_deg"] == pytest.approx(ppf["rot_err_deg"].mean())
+    text = means_markdown(pd.DataFrame(rows), reported)
+    assert "| oracle† | 0.58 |" in text and "| icp | 5.26 |" in text
+    assert "| PPF-Tracker, reported (paper) |" in text
+
+
+def test_written_leaderboards_hold_the_means_linked_from_the_index(results_dir, tmp_path):
+    out = tmp_path / "lb"
+    assert out / "means.md" in write_leaderboards([results_dir], out)
+    assert "(means.md)" in (out / "index.md").read_text(encoding="utf-8")
+    assert "## pm_videos" in (out / "means.md").read_text(encoding="utf-8")
