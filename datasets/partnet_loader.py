@@ -215,8 +215,27 @@ def _part_mesh(
             meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
     mesh = _concat(meshes)
     if len(mesh.faces) == 0:
+        if _is_slider_helper(robot, members[0]):
+            raise PartNetError(
+                f"{urdf_path}: link {members[0]} is a helper between a prismatic and a "
+                "rotating joint (PartNet-Mobility's slider+: one part that slides and turns), "
+                "which ppfbench does not support yet"
+            )
         raise PartNetError(f"{urdf_path}: the part rooted at link {members[0]} has no visual mesh")
     return mesh
+
+
+def _is_slider_helper(robot: ET.Element, link: str) -> bool:
+    """True for a link without geometry that a prismatic joint moves and whose only child hangs
+    on a continuous or revolute joint (PartNet-Mobility's ``slider+`` parts)."""
+    parent = [j for j in robot.findall("joint") if j.find("child").get("link") == link]
+    children = [j for j in robot.findall("joint") if j.find("parent").get("link") == link]
+    return (
+        len(parent) == 1
+        and parent[0].get("type") == "prismatic"
+        and len(children) == 1
+        and children[0].get("type") in ("continuous", "revolute")
+    )
 
 
 def load_partnet(directory: str | Path, category: str | None = None) -> ArticulatedObject:

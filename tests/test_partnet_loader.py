@@ -82,3 +82,24 @@ def test_continuous_joint_reads_as_revolute_with_a_full_turn(tmp_path):
     (d / "mobility.urdf").write_text(text.replace('<limit lower="-0.5" upper="1.5"/>', ""))
     joint = load_partnet(d).joints[0]
     assert (joint.type, joint.lower, joint.upper) == ("revolute", -np.pi, np.pi)
+
+
+def test_a_slider_plus_part_is_refused_in_one_sentence(tmp_path):
+    d = write_chain_model(tmp_path)
+    text = (d / "mobility.urdf").read_text()
+    # the drawer slides on a helper link and turns on a continuous joint below it
+    text = text.replace(
+        '<child link="link_3"/><parent link="link_0"/>',
+        '<child link="helper"/><parent link="link_0"/>',
+    )
+    text = text.replace(
+        "</robot>",
+        '  <link name="helper"/>\n  <joint name="joint_turn" type="continuous">\n'
+        '    <axis xyz="1 0 0"/><child link="link_3"/><parent link="helper"/>\n'
+        "  </joint>\n</robot>",
+    )
+    (d / "mobility.urdf").write_text(text)
+    with pytest.raises(
+        PartNetError, match="link helper is a helper between a prismatic and a rotating joint"
+    ):
+        load_partnet(d)
