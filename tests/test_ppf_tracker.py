@@ -125,11 +125,23 @@ def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path):
     assert sorted(frames["frame"].unique()) == [2, 4]
 
 
-def test_missing_checkpoint_fails_the_video_with_a_sentence(tiny_store, tmp_path):
-    from harness.runner import EvalConfig, evaluate
+def test_missing_checkpoint_is_refused_before_any_video_and_fails_a_video_it_reaches(
+    tiny_store, tmp_path
+):
+    from datasets.store import open_store
+    from harness.episode import run_episode
+    from harness.runner import EvalConfig, EvaluationError, evaluate
+    from trackers.methods import make_tracker
 
     options = {"ppf-tracker": {"checkpoints": str(tmp_path / "none")}}
     cfg = EvalConfig(store=str(tiny_store), methods=("ppf-tracker",), method_options=options)
-    evaluate(cfg, tmp_path / "r")
-    failures = pd.read_csv(tmp_path / "r" / "failures.csv")
-    assert len(failures) == 2 and failures["reason"].str.contains("no PPF-Tracker checkpoint").all()
+    with pytest.raises(EvaluationError, match="no PPF-Tracker checkpoint for pm_videos/drawer"):
+        evaluate(cfg, tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+    # a tracker that reaches a video without its checkpoint fails that video in one sentence
+    store = open_store(tiny_store)
+    video = store.videos(split="test")[0].video_id
+    result = run_episode(
+        make_tracker("ppf-tracker", checkpoints=str(tmp_path / "none")), store, video
+    )
+    assert result.failure is not None and "no PPF-Tracker checkpoint" in result.failure
