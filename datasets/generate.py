@@ -56,9 +56,13 @@ def _splits(cfg: GeneratorConfig, category: str) -> dict[str, list[str]]:
     ids = _instance_ids(cfg, category)
     if cfg.urdf is not None:
         return {"train": ids, "test": ids}
-    if cfg.train_ids or cfg.test_ids:
+    if cfg.partnet_root is not None and (cfg.train_ids or cfg.test_ids):
         return {"train": sorted(cfg.train_ids), "test": sorted(cfg.test_ids)}
-    return split_instances(category, ids)
+    drawn = split_instances(category, ids)
+    if cfg.train_ids or cfg.test_ids:  # a procedural family keeps its split: a subset of it
+        given = {"train": set(cfg.train_ids), "test": set(cfg.test_ids)}
+        return {name: [i for i in drawn[name] if i in given[name]] for name in drawn}
+    return drawn
 
 
 def split_notes(cfg: GeneratorConfig) -> list[str]:
@@ -105,6 +109,26 @@ def generation_notes(cfg: GeneratorConfig) -> list[str]:
     return split_notes(cfg) + label_notes(cfg)
 
 
+def _check_family_ids(cfg: GeneratorConfig, category: str) -> None:
+    """``train_ids``/``test_ids`` of a procedural family name instances of that split of the
+    family (its split is fixed: a checkpoint trained on its train split never sees a test
+    instance)."""
+    ids = _instance_ids(cfg, category)
+    drawn = split_instances(category, ids)
+    for name, given in (("train", cfg.train_ids), ("test", cfg.test_ids)):
+        for instance in given:
+            if instance not in ids:
+                raise GenerationError(
+                    f"{category} has no instance {instance!r} (ids {ids[0]}..{ids[-1]})"
+                )
+            if instance not in drawn[name]:
+                other = "test" if name == "train" else "train"
+                raise GenerationError(
+                    f"{category} instance {instance} is in the family's {other} split, not "
+                    f"{name} (a procedural family keeps its split)"
+                )
+
+
 def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> None:
     """Everything that can be checked before anything is written.
 
@@ -114,8 +138,8 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
     """
     if not cfg.categories:
         raise GenerationError("no category to generate")
-    if (cfg.train_ids or cfg.test_ids) and cfg.partnet_root is None:
-        raise GenerationError("--train-ids and --test-ids go with --partnet-root")
+    if (cfg.train_ids or cfg.test_ids) and cfg.urdf is not None:
+        raise GenerationError("--train-ids and --test-ids do not go with --urdf")
     if cfg.urdf is not None:
         try:
             load_urdf(
@@ -134,6 +158,8 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
         unknown = [c for c in cfg.categories if c not in known]
         if unknown:
             raise GenerationError(f"unknown category {unknown[0]!r}; known: {', '.join(known)}")
+        for category in cfg.categories:
+            _check_family_ids(cfg, category)
     else:
         if len(cfg.categories) != 1:
             raise GenerationError("with --partnet-root give exactly one --category")

@@ -192,11 +192,15 @@ def generate_pm_videos(
     ] = None,
     train_ids: Annotated[
         str | None,
-        typer.Option(help="With --partnet-root: the train split's model ids (a published list)."),
+        typer.Option(
+            help="The train split's ids: models under --partnet-root (a published list), or "
+            "procedural instances of the family's train split (e.g. the held-out validation "
+            "instances)."
+        ),
     ] = None,
     test_ids: Annotated[
         str | None,
-        typer.Option(help="With --partnet-root: the test split's model ids (a published list)."),
+        typer.Option(help="The test split's ids (as --train-ids)."),
     ] = None,
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
@@ -209,10 +213,8 @@ def generate_pm_videos(
         overrides["partnet_root"] = str(partnet_root.resolve())
         overrides["categories"] = (category.lower(),)
         overrides["partnet_ids"] = _names(ids)
-        overrides["train_ids"] = _names(train_ids)
-        overrides["test_ids"] = _names(test_ids)
-    elif train_ids or test_ids:
-        fail("--train-ids and --test-ids go with --partnet-root")
+    overrides["train_ids"] = _names(train_ids)
+    overrides["test_ids"] = _names(test_ids)
     _run_generation(
         "pm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
@@ -277,12 +279,22 @@ def generate_reart_videos(
     executor_kind: _Executor = "local",
     address: _Address = None,
     overwrite: _Overwrite = False,
+    train_ids: Annotated[
+        str | None,
+        typer.Option(
+            help="Instances of the family's train split to make (default: the profile's)."
+        ),
+    ] = None,
+    test_ids: Annotated[
+        str | None,
+        typer.Option(help="Instances of the family's test split to make (as --train-ids)."),
+    ] = None,
 ) -> None:
     """Generate ReArt-Videos: small objects, a consumer depth sensor's noise, a hand-held camera.
 
     Five families of small everyday objects at real scale on a table with clutter, seen by a
     hand-held camera through a consumer depth camera's noise model."""
-    overrides: dict = {"seed": seed}
+    overrides: dict = {"seed": seed, "train_ids": _names(train_ids), "test_ids": _names(test_ids)}
     if categories:
         overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
     _run_generation(

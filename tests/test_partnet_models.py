@@ -81,8 +81,34 @@ def test_a_published_split_list_is_followed(models, tmp_path):
             _cfg(models, partnet_ids=("9003",), train_ids=("9001",), test_ids=("9002",)),
             tmp_path / "x",
         )
-    with pytest.raises(GenerationError, match="go with --partnet-root"):
-        generate(profile_config("quick", test_ids=("1",)), tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+def test_procedural_instances_can_be_picked_within_the_familys_split(tmp_path):
+    from datasets.procedural import N_INSTANCES
+
+    ids = [f"{i:04d}" for i in range(N_INSTANCES)]
+    split = split_instances("laptop", ids)
+    held = tuple(split["train"][-2:])  # the checkpoints' held-out validation instances
+    cfg = profile_config(
+        "quick", categories=("laptop",), train_ids=held, train=SplitPlan(3, 1, 3),
+        test=SplitPlan(2, 1, 3), n_points=256,
+    )  # fmt: skip
+    generate(cfg, tmp_path / "val.zarr")
+    store = open_store(tmp_path / "val.zarr")
+    assert sorted(v.instance_id for v in store.videos(split="train")) == sorted(held)
+    assert store.videos(split="test") == []
+    with pytest.raises(GenerationError, match="is in the family's test split, not train"):
+        generate(
+            profile_config("quick", categories=("laptop",), train_ids=(split["test"][0],)),
+            tmp_path / "x",
+        )
+    with pytest.raises(GenerationError, match="has no instance '9999'"):
+        generate(
+            profile_config("quick", categories=("laptop",), test_ids=("9999",)), tmp_path / "x"
+        )
+    with pytest.raises(GenerationError, match="do not go with --urdf"):
+        generate(profile_config("quick", "robotarm_videos", test_ids=("1",)), tmp_path / "x")
     assert not (tmp_path / "x").exists()
 
 
@@ -93,9 +119,9 @@ def test_the_cli_prints_what_it_did_with_fewer_models(models, tmp_path):
     assert result.exit_code == 0, result.output
     assert "note: storagefurniture: the quick profile asks for 3 train instances" in result.output
     result = CliRunner().invoke(
-        app, ["generate", "pm-videos", "--out", str(out), "--test-ids", "9001"]
+        app, ["generate", "pm-videos", "--out", str(tmp_path / "y"), "--test-ids", "9001"]
     )
-    assert result.exit_code == 2 and "go with --partnet-root" in result.output
+    assert result.exit_code == 2 and "no instance '9001'" in result.output
 
 
 def test_a_category_without_a_checkpoint_names_the_train_command(models, tmp_path):
