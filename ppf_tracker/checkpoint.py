@@ -9,6 +9,7 @@ and the training record. Committed checkpoints live under ``ppf_tracker/checkpoi
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -128,6 +129,12 @@ def checkpoint_part_names(path: str | Path) -> tuple[str, ...]:
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"no PPF-Tracker checkpoint at {path}")
+    return _part_names(str(path), path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _part_names(path: str, mtime_ns: int) -> tuple[str, ...]:
+    """Read once per file version: every PPF row of an evaluation checks the same files."""
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
         return tuple(payload["part_names"])
