@@ -9,6 +9,7 @@ command finishes.
 
 from __future__ import annotations
 
+import functools
 import os
 import tempfile
 from collections.abc import Callable, Iterable
@@ -82,6 +83,24 @@ def split_notes(cfg: GeneratorConfig) -> list[str]:
     return notes
 
 
+def _unknown_labels(directory: Path, category: str) -> tuple[str, ...]:
+    """Load one PartNet-Mobility model (raising GenerationError when it cannot be) and return
+    the semantics labels the part-name table does not know; a model is loaded once per
+    version of its URDF in this process, though the request is checked and its notes made more
+    than once (the command line, then :func:`generate`)."""
+    urdf = directory / "mobility.urdf"
+    version = urdf.stat().st_mtime_ns if urdf.is_file() else -1
+    try:
+        return _unknown_labels_of(str(directory), category, version)
+    except PartNetError as exc:
+        raise GenerationError(str(exc)) from None
+
+
+@functools.lru_cache(maxsize=1024)
+def _unknown_labels_of(directory: str, category: str, version: int) -> tuple[str, ...]:
+    return load_partnet(directory, category).unknown_labels
+
+
 def label_notes(cfg: GeneratorConfig) -> list[str]:
     """With ``partnet_root``: one line per category whose models carry semantics labels the
     part-name table (:mod:`datasets.part_names`) does not know."""
@@ -90,7 +109,7 @@ def label_notes(cfg: GeneratorConfig) -> list[str]:
     category = cfg.categories[0]
     unknown: dict[str, list[str]] = {}
     for model in _instance_ids(cfg, category):
-        for label in load_partnet(Path(cfg.partnet_root) / model, category).unknown_labels:
+        for label in _unknown_labels(Path(cfg.partnet_root) / model, category):
             unknown.setdefault(label, []).append(model)
     if not unknown:
         return []
@@ -177,10 +196,7 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
                     f"model {stray[0]} of --ids is in neither --train-ids nor --test-ids"
                 )
         for model in _instance_ids(cfg, cfg.categories[0]):
-            try:
-                load_partnet(Path(cfg.partnet_root) / model, cfg.categories[0])
-            except PartNetError as exc:
-                raise GenerationError(str(exc)) from None
+            _unknown_labels(Path(cfg.partnet_root) / model, cfg.categories[0])
     for plan in (cfg.train, cfg.test):
         if plan.instances and plan.frames < 2:
             raise GenerationError("a video needs at least 2 frames")
