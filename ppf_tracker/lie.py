@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import RigidTransform, Rotation
 
+from geometry.rigid import invert
+
 
 def skew(w: np.ndarray) -> np.ndarray:
     """(..., 3) -> (..., 3, 3) cross-product matrices ``[w]x`` with ``[w]x @ u == w x u``."""
@@ -47,6 +49,12 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
 def se3_log(t: np.ndarray) -> np.ndarray:
     """(4, 4) pose -> se(3) vector (6,) = (omega, v), the inverse of :func:`se3_exp`."""
     return RigidTransform.from_matrix(np.asarray(t, dtype=np.float64)).as_exp_coords()
+
+
+def extrapolate_pose(before: np.ndarray, last: np.ndarray, fraction: float) -> np.ndarray:
+    """(4, 4) ``last`` moved on by ``fraction`` of the motion from ``before`` to it, in its own
+    frame: ``last @ exp(fraction * log(before^-1 @ last))`` (constant velocity at fraction 1)."""
+    return last @ se3_exp(fraction * se3_log(invert(before) @ last))
 
 
 def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:

@@ -3,7 +3,8 @@ keyframe policies (the paper's Algorithm 1). Numpy in, poses out; no harness typ
 
 Per frame:
 0. Where the crop holds the support the object stands on, its plane's points are dropped
-   (``remove_support``, ``support.py``).
+   (``remove_support``, ``support.py``). Each child part's last estimate is moved on by a
+   fraction of its last motion (``velocity``): the frame's starting estimate.
 1. The cloud is subsampled; normals (towards the camera) and neighbourhoods are built, and the
    SE(3)-invariant encoder runs once for all parts (features and mask logits).
 2. Points are assigned to parts: the mask head's logits plus a geometric prior (distance to each
@@ -41,7 +42,7 @@ from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
 from ppf_tracker.kinematics import Joint, joint_constraints
-from ppf_tracker.lie import rotation_angle_deg
+from ppf_tracker.lie import extrapolate_pose, rotation_angle_deg
 from ppf_tracker.refine import (
     PartModel,
     RefineConfig,
@@ -83,6 +84,12 @@ class TrackerConfig:
         fuse_spacing, fused_points: see ``model_update``.
         segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
         extent_momentum: weight of the previous extents in their running average.
+        velocity: each child part (one that is some joint's child) starts the frame from its
+            last estimate moved on by this fraction of its last frame-to-frame motion, in its
+            own frame (0: from the last estimate). The segmentation, the vote windows and the
+            refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
+            is followed instead of left behind (see README "Results" for the validation
+            figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
         vote, refine, keyframes: the sub-configurations.
         threads: torch threads (1: the harness runs one tracker per worker process).
         seed: seeds the point and pair sampling (re-seeded at every reset).
@@ -103,6 +110,7 @@ class TrackerConfig:
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
     extent_momentum: float = 0.9
+    velocity: float = 0.5
     vote: VoteConfig = field(default_factory=VoteConfig)
     refine: RefineConfig = field(default_factory=RefineConfig)
     keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
@@ -126,7 +134,12 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # - ReArt-Videos (20 videos): a tight kinematic sigma (4 mm) and no root-motion prior,
     #   6.4 degrees against 7.3 with the defaults (stride 4: 8.2 against 8.0); dropping the
     #   support plane made it 9.0.
-    "reart_videos": {"refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None}},
+    #   Predicting the child parts (``velocity`` 0.5) tied there (6.23 -> 6.58 degrees at
+    #   stride 1, 8.16 -> 7.86 at stride 4), so ReArt-Videos keeps the last estimate.
+    "reart_videos": {
+        "tracker": {"velocity": 0.0},
+        "refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None},
+    },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
     #   from 22.6 to 2.2 degrees and the mean over the links from 25.0 to 16.3.
@@ -201,6 +214,7 @@ class PPFTracker:
         self._poses = np.asarray(poses, np.float64).copy()
         self._extents = np.asarray(extents, np.float64).copy()
         self._keyframes = self._poses.copy()
+        self._before: np.ndarray | None = None  # the estimates of the frame before the last
         self._since = np.zeros(self._n_parts, np.int64)
         self._constraints = joint_constraints(list(joints), self._poses)
         children = {j.child for j in joints}
@@ -262,6 +276,7 @@ class PPFTracker:
         if keyframe_poses is not None:
             self._poses = np.asarray(keyframe_poses, np.float64).copy()
             self._keyframes = self._poses.copy()
+            self._before = None
             self._since[:] = 0
             self._time = timestamp if timestamp is not None else self._time
             for k in range(self._n_parts):
@@ -269,6 +284,10 @@ class PPFTracker:
             return self._poses.copy(), self._extents.copy()
         clock = self.clock
         clock.new_frame()
+        estimated = self._poses
+        if self.cfg.velocity > 0 and self._before is not None:
+            self._poses = self._predicted()
+        self._before = estimated
         with clock("support"):
             points = self._without_support(points)
         cloud, feat, mask = self._encode(points)
@@ -327,6 +346,14 @@ class PPFTracker:
                     self._poses = from_votes
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
+
+    def _predicted(self) -> np.ndarray:
+        """(K, 4, 4) the last estimates, each child part moved on by ``velocity`` times its
+        last frame-to-frame motion (in its own frame); roots are not extrapolated."""
+        out = self._poses.copy()
+        for k in np.flatnonzero(~self._roots):
+            out[k] = extrapolate_pose(self._before[k], self._poses[k], self.cfg.velocity)
+        return out
 
     def _motion_weights(self, timestamp: float | None) -> np.ndarray | None:
         """(K, 6) inverse sigmas of the root parts' motion prior since the previous frame."""

@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from geometry.rigid import apply, invert
 from ppf_tracker.features import estimate_normals, pair_weights, point_pair_features
-from ppf_tracker.lie import se3_exp, se3_log, so3_exp, so3_log
+from ppf_tracker.lie import extrapolate_pose, se3_exp, se3_log, so3_exp, so3_log
 
 
 def _random_pose(rng: np.random.Generator) -> np.ndarray:
@@ -45,6 +45,17 @@ def test_se3_log_inverts_exp_and_composition_is_the_matrix_product() -> None:
     np.testing.assert_allclose(
         se3_exp(about_z[0]) @ se3_exp(about_z[1]), se3_exp(about_z[0] + about_z[1]), atol=1e-12
     )
+
+
+def test_extrapolation_repeats_the_last_motion_in_the_part_frame() -> None:
+    rng = np.random.default_rng(2)
+    before = _random_pose(rng)
+    step = se3_exp(np.array([0.0, 0.1, 0.05, 0.02, 0.0, -0.01]))  # one frame's motion
+    last = before @ step
+    np.testing.assert_allclose(extrapolate_pose(before, last, 1.0), last @ step, atol=1e-12)
+    np.testing.assert_allclose(extrapolate_pose(before, last, 0.0), last, atol=1e-12)
+    half = extrapolate_pose(before, last, 0.5)
+    np.testing.assert_allclose(extrapolate_pose(last, half, 1.0), last @ step, atol=1e-12)
 
 
 def test_ppf_is_unchanged_by_a_rigid_motion() -> None:
