@@ -142,7 +142,9 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
-    #   from 22.6 to 2.2 degrees and the mean over the links from 25.0 to 16.3.
+    #   from 22.6 to 2.2 degrees and the mean over the links from 25.0 to 16.3. Predicting
+    #   the child links (``velocity`` 0.5, the default) took 10 videos of a seed-1 store from
+    #   18.8 to 14.2 degrees over links (the 5173-step checkpoint).
     "robotarm_videos": {
         "tracker": {"remove_support": True},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
