@@ -88,7 +88,7 @@ class TrackerConfig:
             last estimate moved on by this fraction of its last frame-to-frame motion, in its
             own frame (0: from the last estimate). The segmentation, the vote windows and the
             refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
-            is followed instead of left behind (see README "Results" for the validation
+            is followed instead of left behind (README "PPF-Tracker" has the validation
             figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
         vote, refine, keyframes: the sub-configurations.
         threads: torch threads (1: the harness runs one tracker per worker process).
