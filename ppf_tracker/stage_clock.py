@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 STAGES = (
+    "prediction",
     "support",
     "inputs",
     "encoder",
@@ -25,7 +26,8 @@ STAGES = (
 )
 """The stages of one tracked frame, in the order they run:
 
-support (support-plane removal), inputs (subsampling and normals), encoder (the point network),
+prediction (the child parts moved on by their last motion), support (support-plane
+removal), inputs (subsampling and normals), encoder (the point network),
 segmentation (part assignment from the mask and the model distances), pairs (pair sampling),
 pair_head (the pair head's distributions), voting (rotation and translation votes, extents),
 observed (each part's points for the refinement), icp_align (open3d ICP from the previous pose),

@@ -286,10 +286,11 @@ class PPFTracker:
             return self._poses.copy(), self._extents.copy()
         clock = self.clock
         clock.new_frame()
-        estimated = self._poses
-        if self.cfg.velocity > 0 and self._before is not None:
-            self._poses = self._predicted()
-        self._before = estimated
+        with clock("prediction"):
+            estimated = self._poses
+            if self.cfg.velocity > 0 and self._before is not None:
+                self._poses = self._predicted()
+            self._before = estimated
         with clock("support"):
             points = self._without_support(points)
         cloud, feat, mask = self._encode(points)
