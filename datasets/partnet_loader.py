@@ -6,6 +6,10 @@ mesh is expressed in the frame of its root link (the link of the part nearest th
 
 Part order: the URDF root's part first, then the child part of every moving joint in the order
 the joints appear in ``mobility.urdf`` (this is the part order of our tables).
+
+A ``slider+`` part (a prismatic joint to a link without geometry, the helper, whose only child
+hangs on a continuous or revolute joint) is one part with two joints, the slide then the turn,
+both with the helper's parent part as parent (docs/PROTOCOL.md, "The kinematic tree").
 """
 
 from __future__ import annotations
@@ -61,6 +65,11 @@ class Joint:
         axis: (3,) float64 unit vector in the joint frame.
         lower, upper: limits, radians or metres.
         velocity: the URDF's velocity limit (rad/s or m/s), when it gives one.
+        slides_turn: the slide of a ``slider+`` part: the next joint (the part's turn) has the
+            same parent and child, and its ``parent_from_joint`` is the turn's frame with this
+            slide at rest; the child's link sits at
+            ``Trans((q_s - rest_s) d_s) @ turn.parent_from_joint @ motion(q_t)``, ``d_s`` the
+            slide's axis in the parent's root-link frame.
     """
 
     name: str
@@ -72,6 +81,7 @@ class Joint:
     lower: float
     upper: float
     velocity: float | None = None
+    slides_turn: bool = False
 
     @property
     def rest(self) -> float:
@@ -215,19 +225,13 @@ def _part_mesh(
             meshes.append(MeshArrays(apply(pose, m.vertices), m.faces))
     mesh = _concat(meshes)
     if len(mesh.faces) == 0:
-        if _is_slider_helper(robot, members[0]):
-            raise PartNetError(
-                f"{urdf_path}: link {members[0]} is a helper between a prismatic and a "
-                "rotating joint (PartNet-Mobility's slider+: one part that slides and turns), "
-                "which ppfbench does not support yet"
-            )
         raise PartNetError(f"{urdf_path}: the part rooted at link {members[0]} has no visual mesh")
     return mesh
 
 
-def _is_slider_helper(robot: ET.Element, link: str) -> bool:
-    """True for a link without geometry that a prismatic joint moves and whose only child hangs
-    on a continuous or revolute joint (PartNet-Mobility's ``slider+`` parts)."""
+def _is_slider_helper(robot: ET.Element, link: str, merged: dict[str, float]) -> bool:
+    """True for a link that a prismatic joint moves and whose only child hangs on a continuous
+    or revolute joint, neither of them merged (PartNet-Mobility's ``slider+`` parts)."""
     parent = [j for j in robot.findall("joint") if j.find("child").get("link") == link]
     children = [j for j in robot.findall("joint") if j.find("parent").get("link") == link]
     return (
@@ -235,7 +239,14 @@ def _is_slider_helper(robot: ET.Element, link: str) -> bool:
         and parent[0].get("type") == "prismatic"
         and len(children) == 1
         and children[0].get("type") in ("continuous", "revolute")
+        and not {parent[0].get("name"), children[0].get("name")} & set(merged)
     )
+
+
+def _has_mesh(robot: ET.Element, link: str) -> bool:
+    """True for a link with at least one visual mesh."""
+    link_el = robot.find(f"link[@name='{link}']")
+    return link_el is not None and link_el.find("visual/geometry/mesh") is not None
 
 
 def load_partnet(directory: str | Path, category: str | None = None) -> ArticulatedObject:
@@ -341,9 +352,17 @@ def load_urdf(
             order.append(child)
             stack.append(child)
 
-    # Parts: the root's part, then each moving joint's child part in URDF joint order.
+    # Parts: the root's part, then each moving joint's child part in URDF joint order; a
+    # slider+ helper is not a part (its child is, with the helper's two joints).
     moving = [el for el in joints_el if el.get("type") != "fixed" and el.get("name") not in merged]
-    part_roots = [roots[0]] + [el.find("child").get("link") for el in moving]
+    helpers = {
+        link
+        for link in link_names
+        if _is_slider_helper(robot, link, merged) and not _has_mesh(robot, link)
+    }
+    part_roots = [roots[0]] + [
+        el.find("child").get("link") for el in moving if el.find("child").get("link") not in helpers
+    ]
     parts = []
     for proot in part_roots:
         members = tuple(n for n in order if part_root[n] == proot)
@@ -361,24 +380,25 @@ def load_urdf(
     joints = []
     for el in moving:
         parent_link, child_link = el.find("parent").get("link"), el.find("child").get("link")
-        jtype = "revolute" if el.get("type") == "continuous" else el.get("type")
-        axis = _axis_of(el, urdf_path)
-        lower, upper = _limits_of(el, urdf_path)
-        limit = el.find("limit")
-        velocity = limit.get("velocity") if limit is not None else None
-        joints.append(
-            Joint(
-                name=el.get("name"),
-                type=jtype,
-                parent=index[part_root[parent_link]],
-                child=index[child_link],
-                parent_from_joint=root_from_link[parent_link] @ _origin(el.find("origin")),
-                axis=axis,
-                lower=lower,
-                upper=upper,
-                velocity=float(velocity) if velocity is not None else None,
+        if child_link in helpers:
+            continue  # a slider+ part's slide: made with its turn, below
+        parent_from_joint = root_from_link[parent_link] @ _origin(el.find("origin"))
+        if parent_link in helpers:
+            parent_link, slide_el = parent_of[parent_link]
+            slide = _joint(
+                slide_el,
+                urdf_path,
+                index[part_root[parent_link]],
+                index[child_link],
+                root_from_link[parent_link] @ _origin(slide_el.find("origin")),
             )
-        )
+            joints.append(dataclasses.replace(slide, slides_turn=True))
+            helper_at_rest = slide.parent_from_joint @ joint_motion(
+                "prismatic", slide.axis, np.zeros(3), slide.rest
+            )
+            parent_from_joint = helper_at_rest @ _origin(el.find("origin"))
+        parent = index[part_root[parent_link]]
+        joints.append(_joint(el, urdf_path, parent, index[child_link], parent_from_joint))
     names, unknown = _part_names(category, parts, part_labels, joints, bool(labels))
     parts = [dataclasses.replace(p, name=name) for p, name in zip(parts, names, strict=True)]
     return ArticulatedObject(
@@ -390,6 +410,26 @@ def load_urdf(
         tuple(joints),
         merged_joints=merged,
         unknown_labels=tuple(unknown),
+    )
+
+
+def _joint(
+    el: ET.Element, urdf_path: Path, parent: int, child: int, parent_from_joint: np.ndarray
+) -> Joint:
+    """The :class:`Joint` of one moving URDF joint between two parts (indices)."""
+    lower, upper = _limits_of(el, urdf_path)
+    limit = el.find("limit")
+    velocity = limit.get("velocity") if limit is not None else None
+    return Joint(
+        name=el.get("name"),
+        type="revolute" if el.get("type") == "continuous" else el.get("type"),
+        parent=parent,
+        child=child,
+        parent_from_joint=parent_from_joint,
+        axis=_axis_of(el, urdf_path),
+        lower=lower,
+        upper=upper,
+        velocity=float(velocity) if velocity is not None else None,
     )
 
 
@@ -425,6 +465,8 @@ def _rest_centroids(parts: list[Part], joints: list[Joint]) -> np.ndarray:
     while len(root_from_part) < len(parts):
         grown = False
         for j in joints:
+            if j.slides_turn:
+                continue  # the part's turn joint, next, is expressed at the slide's rest
             if j.parent in root_from_part and j.child not in root_from_part:
                 motion = joint_motion(j.type, j.axis, np.zeros(3), j.rest)
                 root_from_part[j.child] = root_from_part[j.parent] @ j.parent_from_joint @ motion

@@ -40,7 +40,9 @@ class JointMeta:
     Attributes:
         name: the joint's name.
         type: ``"revolute"`` or ``"prismatic"``.
-        parent, child: part indices into :attr:`VideoMeta.parts`.
+        parent, child: part indices into :attr:`VideoMeta.parts`; a slider+ part is the child
+            of two consecutive joints, the slide then the turn (docs/PROTOCOL.md "The kinematic
+            tree").
         axis_direction: (3,) unit vector in the parent part's frame.
         axis_point: (3,) metres, a point on the axis in the parent part's frame.
         lower, upper: joint limits, radians or metres.

@@ -17,6 +17,14 @@ How the state is read from two poses (``camera_from_part``):
    ground truth always is, exactly its angle); prismatic: ``q = d . (t_X - t_rest)``, the
    displacement of the child's origin along the axis relative to rest (equal to the translation
    of ``M`` along ``d`` when ``M`` is a pure translation).
+
+A part that slides and turns (PartNet-Mobility's ``slider+``: a prismatic joint to a massless
+helper link, then a continuous or revolute joint) has two joints with the same parent and
+child, the slide first. Both axes are given in the parent frame, the turn's point at slide 0:
+``X(q_s, q_t) = Trans(q_s d_s) Rot_{p_t}(d_t, q_t) rest``. The turn is read as a revolute joint
+(the slide does not rotate); the slide as ``q_s = d_s . (t_X - t_rest - (R - I)(t_rest - p_t))``
+with ``R = R_X R_rest^T`` (:func:`slide_state_from_poses`), which is the prismatic reading above
+when the part has not turned.
 """
 
 from __future__ import annotations
@@ -134,4 +142,44 @@ def joint_state_from_poses(
     return twist.reshape(shape)
 
 
-__all__ = ["JointType", "check_joint_type", "joint_motion", "joint_state_from_poses"]
+def slide_state_from_poses(
+    parent_pose: ArrayLike,
+    child_pose: ArrayLike,
+    slide_direction: ArrayLike,
+    turn_point: ArrayLike,
+    rest_child_in_parent: ArrayLike,
+) -> np.ndarray:
+    """The slide of a part that slides and turns, from a parent's and a child's pose.
+
+    The turn's own state is :func:`joint_state_from_poses` of the turn joint (revolute).
+
+    Args:
+        parent_pose: (..., 4, 4) ``camera_from_part`` of the parent part, metres.
+        child_pose: (..., 4, 4) ``camera_from_part`` of the child part (broadcastable).
+        slide_direction: (3,) the slide's axis in the parent part frame (normalised here).
+        turn_point: (3,) a point on the turn's axis in the parent part frame at slide 0, metres.
+        rest_child_in_parent: (4, 4) ``parent_from_child`` with both joints at 0.
+
+    Returns:
+        (...,) float64 metres along the slide direction.
+    """
+    d = _unit(slide_direction, "slide_direction")
+    p = np.asarray(turn_point, dtype=np.float64)
+    if p.shape != (3,):
+        raise ValueError(f"turn_point must have shape (3,), got {p.shape}")
+    rest = np.asarray(rest_child_in_parent, dtype=np.float64)
+    if rest.shape != (4, 4):
+        raise ValueError(f"rest_child_in_parent must have shape (4, 4), got {rest.shape}")
+    x = invert(np.asarray(parent_pose, dtype=np.float64)) @ np.asarray(child_pose, np.float64)
+    rot = x[..., :3, :3] @ rest[:3, :3].T
+    offset = np.einsum("...ij,j->...i", rot - np.eye(3), rest[:3, 3] - p)
+    return (x[..., :3, 3] - rest[:3, 3] - offset) @ d
+
+
+__all__ = [
+    "JointType",
+    "check_joint_type",
+    "joint_motion",
+    "joint_state_from_poses",
+    "slide_state_from_poses",
+]

@@ -10,7 +10,7 @@ import pandas as pd
 
 from datasets.store import Store
 from datasets.video_meta import JointMeta
-from geometry.joints import joint_motion, joint_state_from_poses
+from geometry.joints import joint_motion, joint_state_from_poses, slide_state_from_poses
 from geometry.rigid import invert
 from harness.episode import EpisodeResult
 from metrics import (
@@ -26,14 +26,42 @@ from metrics import (
 
 
 def rest_child_in_parent(
-    joint: JointMeta, parent_pose: np.ndarray, child_pose: np.ndarray, q: float
+    joints: list[JointMeta], parent_pose: np.ndarray, child_pose: np.ndarray, q: np.ndarray
 ) -> np.ndarray:
-    """(4, 4) parent_from_child at the joint's rest state, from one ground-truth frame."""
-    rest = float(np.clip(0.0, joint.lower, joint.upper))
-    motion = joint_motion(
-        joint.type, np.asarray(joint.axis_direction), np.asarray(joint.axis_point), q - rest
-    )
+    """(4, 4) parent_from_child with the part's joints at rest, from one ground-truth frame.
+
+    Args:
+        joints: the part's joints, one, or a slider+ part's slide and turn (in that order).
+        q: (len(joints),) their states in that frame.
+    """
+    motion = np.eye(4)
+    for joint, state in zip(joints, q, strict=True):
+        rest = float(np.clip(0.0, joint.lower, joint.upper))
+        d, p = np.asarray(joint.axis_direction), np.asarray(joint.axis_point)
+        motion = motion @ joint_motion(joint.type, d, p, state - rest)
     return invert(motion) @ invert(parent_pose) @ child_pose
+
+
+def part_joint_states(
+    joints: list[JointMeta], parent_poses: np.ndarray, child_poses: np.ndarray, rest: np.ndarray
+) -> list[np.ndarray]:
+    """Each of a part's joint states, relative to rest, read from (T, 4, 4) part poses.
+
+    A slider+ part (a prismatic then a revolute joint, docs/PROTOCOL.md) reads its slide with
+    the turn taken out (:func:`geometry.joints.slide_state_from_poses`).
+    """
+    if len(joints) == 2:
+        slide, turn = joints
+        d_t, p_t = np.asarray(turn.axis_direction), np.asarray(turn.axis_point)
+        return [
+            slide_state_from_poses(
+                parent_poses, child_poses, np.asarray(slide.axis_direction), p_t, rest
+            ),
+            joint_state_from_poses(parent_poses, child_poses, "revolute", d_t, p_t, rest),
+        ]
+    (joint,) = joints
+    d, p = np.asarray(joint.axis_direction), np.asarray(joint.axis_point)
+    return [joint_state_from_poses(parent_poses, child_poses, joint.type, d, p, rest)]
 
 
 def score_episode(
@@ -65,16 +93,19 @@ def score_episode(
         gt_extents.reshape(-1, 3),
     ).reshape(n_frames, n_parts)
 
-    joint_err = np.full((n_frames, n_parts), np.nan)
-    joint_type = [""] * n_parts
-    for j, joint in enumerate(meta.joints):
-        p, c = joint.parent, joint.child
-        rest = rest_child_in_parent(joint, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, j])
-        args = (joint.type, np.asarray(joint.axis_direction), np.asarray(joint.axis_point), rest)
-        q_pred = joint_state_from_poses(pred_poses[:, p], pred_poses[:, c], *args)
-        q_true = joint_state_from_poses(gt_poses[:, p], gt_poses[:, c], *args)
-        joint_err[:, c] = joint_state_error(q_pred, q_true, joint.type)
-        joint_type[c] = joint.type
+    # joint_err / joint_type: the part's (first) joint; joint2_*: a slider+ part's turn
+    joint_err = np.full((2, n_frames, n_parts), np.nan)
+    joint_type = [[""] * n_parts, [""] * n_parts]
+    for c in sorted({joint.child for joint in meta.joints}):
+        ids = [j for j, joint in enumerate(meta.joints) if joint.child == c]
+        joints = [meta.joints[j] for j in ids]
+        p = joints[0].parent
+        rest = rest_child_in_parent(joints, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, ids])
+        q_pred = part_joint_states(joints, pred_poses[:, p], pred_poses[:, c], rest)
+        q_true = part_joint_states(joints, gt_poses[:, p], gt_poses[:, c], rest)
+        for i, joint in enumerate(joints):
+            joint_err[i, :, c] = joint_state_error(q_pred[i], q_true[i], joint.type)
+            joint_type[i][c] = joint.type
 
     lost = np.zeros((n_frames, n_parts), dtype=bool)
     for k in range(n_parts):
@@ -100,8 +131,10 @@ def score_episode(
             "trans_err_m": trans.ravel(),
             "iou_3d_pct": iou.ravel(),
             "iou_aabb_legacy_pct": iou_legacy.ravel(),
-            "joint_err": joint_err.ravel(),
-            "joint_type": np.tile(np.array(joint_type, dtype=object), n_frames),
+            "joint_err": joint_err[0].ravel(),
+            "joint_type": np.tile(np.array(joint_type[0], dtype=object), n_frames),
+            "joint2_err": joint_err[1].ravel(),
+            "joint2_type": np.tile(np.array(joint_type[1], dtype=object), n_frames),
             "step_ms": np.repeat(step_ms, n_parts),
             "lost": lost.ravel(),
         }

@@ -11,9 +11,9 @@ from metrics import ACCURACY_THRESHOLDS, accuracy, drift_slope_per_100, timing_s
 SUMMARY_COLUMNS = [
     "method", "privileged", "dataset", "category", "part", "part_name", "n_videos", "n_failed",
     "n_frames", "rot_err_deg", "trans_err_m", "iou_3d_pct", "acc_5deg5cm", "acc_10deg10cm",
-    "joint_err", "joint_unit", "last_rot_err_deg", "last_trans_err_m", "drift_rot_deg_per_100",
-    "drift_trans_m_per_100", "lost_share", "lost_any_share", "median_frames_to_loss",
-    "median_ms", "p95_ms",
+    "joint_err", "joint_unit", "joint2_err", "joint2_unit", "last_rot_err_deg",
+    "last_trans_err_m", "drift_rot_deg_per_100", "drift_trans_m_per_100", "lost_share",
+    "lost_any_share", "median_frames_to_loss", "median_ms", "p95_ms",
 ]  # fmt: skip
 
 _JOINT_UNIT = {"revolute": "deg", "prismatic": "m", "": ""}
@@ -96,6 +96,8 @@ def summarise(
                 }
                 if len(g):
                     jtype = g["joint_type"].iloc[0]
+                    # a slider+ part's turn (results written before it existed have no column)
+                    jtype2 = g["joint2_type"].iloc[0] if "joint2_type" in g else ""
                     row.update(
                         rot_err_deg=g["rot_err_deg"].mean(),
                         trans_err_m=g["trans_err_m"].mean(),
@@ -108,6 +110,8 @@ def summarise(
                         ),
                         joint_err=g["joint_err"].mean() if jtype else np.nan,
                         joint_unit=_JOINT_UNIT[jtype],
+                        joint2_err=g["joint2_err"].mean() if jtype2 else np.nan,
+                        joint2_unit=_JOINT_UNIT[jtype2],
                         last_rot_err_deg=pv["last_rot"].mean(),
                         last_trans_err_m=pv["last_trans"].mean(),
                         drift_rot_deg_per_100=pv["slope_rot"].mean(),

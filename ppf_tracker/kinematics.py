@@ -6,7 +6,10 @@ same camera-frame point under the parent's and the child's poses:
 
 - revolute: two points on the axis (the child may only turn about it);
 - prismatic: the child's origin and three axis tips, compared after projecting out the sliding
-  direction (the child may only slide along it, without turning).
+  direction (the child may only slide along it, without turning);
+- a part that slides and turns (two joints with the same child, the slide first: PROTOCOL.md's
+  slider+ parts): two points on the turn's axis, compared after projecting out the slide
+  direction (the child may turn about the axis and slide along the slide direction).
 """
 
 from __future__ import annotations
@@ -58,14 +61,28 @@ class JointConstraint:
     slide_direction: np.ndarray | None
 
 
+def _unit(v: np.ndarray) -> np.ndarray:
+    v = np.asarray(v, np.float64)
+    return v / np.linalg.norm(v)
+
+
 def joint_constraints(joints: list[Joint], poses: np.ndarray) -> list[JointConstraint]:
-    """Constraints from the joints and the (K, 4, 4) initial camera_from_part poses."""
+    """Constraints from the joints and the (K, 4, 4) initial camera_from_part poses: one per
+    child part (a slider+ part's slide and turn make one)."""
     out = []
-    for j in joints:
-        d = np.asarray(j.axis_direction, np.float64)
-        d = d / np.linalg.norm(d)
+    for i, j in enumerate(joints):
+        if i > 0 and joints[i - 1].child == j.child:
+            continue  # a slider+ part's turn: made with its slide
         child_from_parent = invert(poses[j.child]) @ poses[j.parent]
-        if j.type == "revolute":
+        d = _unit(j.axis_direction)
+        if i + 1 < len(joints) and joints[i + 1].child == j.child:  # slide, then turn
+            turn = joints[i + 1]
+            t = _unit(turn.axis_direction)
+            parent_pts = np.stack([turn.axis_point, turn.axis_point + AXIS_SPAN_M * t]).astype(
+                float
+            )
+            out.append(JointConstraint(j, parent_pts, apply(child_from_parent, parent_pts), d))
+        elif j.type == "revolute":
             parent_pts = np.stack([j.axis_point, j.axis_point + AXIS_SPAN_M * d]).astype(float)
             out.append(JointConstraint(j, parent_pts, apply(child_from_parent, parent_pts), None))
         else:

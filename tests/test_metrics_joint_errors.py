@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from geometry.joints import joint_motion, joint_state_from_poses
+from geometry.joints import joint_motion, joint_state_from_poses, slide_state_from_poses
 from metrics import joint_state_error
 from tests.geometry import axis_angle as _axis_angle
 from tests.geometry import pose as _pose
@@ -121,3 +121,30 @@ def test_bad_arguments():
         joint_state_from_poses(np.eye(4), np.eye(4), "revolute", [1.0, 0, 0], [0, 0], rest)
     with pytest.raises(ValueError):
         joint_state_error(0.0, 0.0, "spherical")
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_a_part_that_slides_and_turns_gives_back_both_states(seed):
+    """slider+: X = Trans(q_s d_s) Rot_p(d_t, q_t) rest, with axes that need not be parallel."""
+    rng = np.random.default_rng(seed)
+    d_s, d_t = (v / np.linalg.norm(v) for v in rng.normal(size=(2, 3)))
+    p_t = rng.normal(size=3) * 0.2
+    rest = _random_pose(rng, 0.3)
+    slides, turns = rng.uniform(-0.3, 0.3, 20), rng.uniform(-3.1, 3.1, 20)
+    parents = np.stack([_random_pose(rng, 2.0) for _ in slides])
+    children = np.stack(
+        [
+            par @ _pose(t=q_s * d_s) @ _revolute_motion(d_t, p_t, q_t) @ rest
+            for par, q_s, q_t in zip(parents, slides, turns, strict=True)
+        ]
+    )
+    got_slide = slide_state_from_poses(parents, children, d_s, p_t, rest)
+    got_turn = joint_state_from_poses(parents, children, "revolute", d_t, p_t, rest)
+    np.testing.assert_allclose(got_slide, slides, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got_turn, turns, rtol=0, atol=1e-12)
+    # Without a turn the slide is the prismatic reading; with one, the prismatic reading is off.
+    still = parents @ _pose(t=0.1 * d_s) @ rest
+    prismatic = joint_state_from_poses(parents, still, "prismatic", d_s, p_t, rest)
+    np.testing.assert_allclose(slide_state_from_poses(parents, still, d_s, p_t, rest), prismatic)
+    wrong = joint_state_from_poses(parents, children, "prismatic", d_s, p_t, rest)
+    assert np.max(np.abs(wrong - slides)) > 1e-3

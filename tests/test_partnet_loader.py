@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 import trimesh
 
+from datasets.kinematics import SapienKinematics
 from datasets.partnet_loader import PartNetError, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import make_object
+from geometry.joints import joint_motion
 from geometry.rigid import from_urdf_origin
-from tests.urdf_fixtures import write_chain_model
+from tests.urdf_fixtures import write_chain_model, write_slider_plus_model
 
 
 def test_fixed_links_merge_into_parts_in_joint_order(tmp_path):
@@ -84,22 +86,35 @@ def test_continuous_joint_reads_as_revolute_with_a_full_turn(tmp_path):
     assert (joint.type, joint.lower, joint.upper) == ("revolute", -np.pi, np.pi)
 
 
-def test_a_slider_plus_part_is_refused_in_one_sentence(tmp_path):
-    d = write_chain_model(tmp_path)
-    text = (d / "mobility.urdf").read_text()
-    # the drawer slides on a helper link and turns on a continuous joint below it
-    text = text.replace(
-        '<child link="link_3"/><parent link="link_0"/>',
-        '<child link="helper"/><parent link="link_0"/>',
+def test_a_slider_plus_part_is_one_part_with_a_slide_and_a_turn(tmp_path):
+    obj = load_partnet(write_slider_plus_model(tmp_path))
+    assert obj.part_names == ["body", "door", "drawer"]  # the helper is no part
+    assert [(j.name, j.type, j.parent, j.child, j.slides_turn) for j in obj.joints] == [
+        ("joint_door", "revolute", 0, 1, False),
+        ("joint_drawer", "prismatic", 0, 2, True),
+        ("joint_turn", "revolute", 0, 2, False),
+    ]
+    slide, turn = obj.joints[1:]
+    assert (turn.lower, turn.upper) == (-np.pi, np.pi)
+    # the turn's frame is given with the slide at rest (0.05 m): base -> link_0 -> slide -> turn
+    root_from_link0 = from_urdf_origin([0, 0, 0.1], [np.pi / 2, 0, -np.pi / 2])
+    slide_frame = root_from_link0 @ from_urdf_origin([-0.1, 0, 0.02], [0, 0, 0.5])
+    np.testing.assert_allclose(slide.parent_from_joint, slide_frame, atol=1e-12)
+    at_rest = slide_frame @ from_urdf_origin([0.05, 0, 0], [0, 0, 0])
+    np.testing.assert_allclose(
+        turn.parent_from_joint, at_rest @ from_urdf_origin([0.02, 0.03, 0], [0.3, 0, 0]), atol=1e-12
     )
-    text = text.replace(
-        "</robot>",
-        '  <link name="helper"/>\n  <joint name="joint_turn" type="continuous">\n'
-        '    <axis xyz="1 0 0"/><child link="link_3"/><parent link="helper"/>\n'
-        "  </joint>\n</robot>",
-    )
-    (d / "mobility.urdf").write_text(text)
-    with pytest.raises(
-        PartNetError, match="link helper is a helper between a prismatic and a rotating joint"
-    ):
-        load_partnet(d)
+
+
+def test_a_slider_plus_part_moves_in_sapien_as_the_joints_say(tmp_path):
+    obj = load_partnet(write_slider_plus_model(tmp_path))
+    kin = SapienKinematics(obj)
+    slide, turn = obj.joints[1:]
+    d_s = slide.parent_from_joint[:3, :3] @ slide.axis  # in the body's root-link frame
+    for q in ([0.3, 0.05, 0.0], [0.0, 0.2, 1.0], [1.0, 0.3, -2.5]):
+        expected = (
+            from_urdf_origin((q[1] - slide.rest) * d_s, [0, 0, 0])
+            @ turn.parent_from_joint
+            @ joint_motion("revolute", turn.axis, np.zeros(3), q[2])
+        )
+        np.testing.assert_allclose(kin.link_poses(np.array(q))[2], expected, atol=1e-5)

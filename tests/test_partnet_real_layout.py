@@ -5,6 +5,7 @@ names; and the whole workflow (generate, train, evaluate, leaderboard) on such m
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
@@ -14,10 +15,14 @@ from datasets.part_names import PART_NAME_TABLE, name_parts
 from datasets.partnet_loader import ArticulatedObject, load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import make_object
+from datasets.store import open_store
 from geometry.joints import joint_motion
-from geometry.rigid import apply, make_pose
+from geometry.rigid import apply, invert, make_pose
+from harness.episode import EpisodeResult
+from harness.scoring import score_episode
 from ppfbench.cli import app
 from tests.partnet_fixtures import REAL_LABELS, write_real_layout
+from tests.urdf_fixtures import write_slider_plus_model
 
 
 def _rest_world(obj: ArticulatedObject) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -116,3 +121,59 @@ def test_the_readme_workflow_on_real_layout_models(tmp_path):
     run("leaderboard", results, "--out", str(boards))
     table = (boards / "table1.md").read_text()
     assert "ppf-tracker" in table and "icp" in table
+
+
+def test_a_part_that_slides_and_turns_is_generated_tracked_and_scored_on_both(tmp_path):
+    """A slider+ drawer: generate, train, evaluate (icp and PPF-Tracker); both of its joints
+    get an error, and known answers score as they should."""
+    root = tmp_path / "partnet-mobility"
+    for model in ("9001", "9002"):
+        write_slider_plus_model(root, model)
+    runner = CliRunner()
+
+    def run(*args: str) -> str:
+        result = runner.invoke(app, list(args))
+        assert result.exit_code == 0, result.output
+        return result.output
+
+    store_path = str(tmp_path / "s.zarr")
+    run(
+        "generate", "pm-videos", "--out", store_path, "--partnet-root", str(root),
+        "--category", "storagefurniture", "--ids", "9001,9002", "--workers", "1",
+    )  # fmt: skip
+    ckpt = tmp_path / "ckpts" / "pm_videos" / "storagefurniture.pt"
+    run(
+        "train", "--data", store_path, "--category", "storagefurniture", "--out", str(ckpt),
+        "--steps", "2", "--validate-every", "2", "--data-workers", "1",
+    )  # fmt: skip
+    results = tmp_path / "results"
+    run(
+        "evaluate", "--data", store_path, "--methods", "ppf-tracker,icp", "--out", str(results),
+        "--checkpoints", str(ckpt.parent.parent), "--workers", "1",
+    )  # fmt: skip
+    summary = pd.read_csv(results / "summary.csv").set_index(["method", "part_name"])
+    for method in ("ppf-tracker", "icp"):
+        drawer = summary.loc[(method, "drawer")]
+        assert (drawer["joint_unit"], drawer["joint2_unit"]) == ("m", "deg")
+        assert np.isfinite(drawer["joint_err"]) and np.isfinite(drawer["joint2_err"])
+        assert np.isnan(summary.loc[(method, "door"), "joint2_err"])
+
+    # Known answers: the ground truth scores zero; the drawer moved 1 cm along its slide (in
+    # the body's frame) scores 0.01 m on the slide and nothing on the turn.
+    store = open_store(store_path)
+    (video,) = [v for v in store.video_ids if store.video(v).split == "test"]
+    meta = store.video(video)
+    slide = meta.joints[1]
+    gt = store.read(video, "gt/poses")
+    moved = gt.copy()
+    push = np.eye(4)
+    push[:3, 3] = 0.01 * np.asarray(slide.axis_direction)
+    moved[:, 2] = gt[:, 0] @ push @ invert(gt[:, 0]) @ gt[:, 2]
+    extents = store.read(video, "gt/extents")
+    frames = np.arange(len(gt))
+    for poses, want in ((gt, 0.0), (moved, 0.01)):
+        result = EpisodeResult(frames, poses, extents, np.zeros(len(gt), np.int64), init=None)
+        rows = score_episode(store, video, "known", False, result)
+        drawer = rows[rows["part_name"] == "drawer"]
+        np.testing.assert_allclose(drawer["joint_err"], want, atol=1e-9)
+        np.testing.assert_allclose(drawer["joint2_err"], 0.0, atol=1e-6)

@@ -62,6 +62,32 @@ def test_joint_constraints_vanish_for_consistent_poses_and_move_with_the_joint()
     assert np.abs(constraint_residuals(constraints[0], shifted)).max() > 0.01
 
 
+def test_a_part_that_slides_and_turns_is_one_constraint_free_in_both() -> None:
+    """slider+: a slide along y, then a turn about the z axis through (0.02, 0, 0)."""
+    _, poses, _ = _laptop(0.0)
+    slide = Joint("prismatic", 0, 1, np.array([0.0, 1.0, 0.0]), np.zeros(3))
+    turn = Joint("revolute", 0, 1, np.array([0.0, 0.0, 1.0]), np.array([0.02, 0.0, 0.0]))
+    (constraint,) = joint_constraints([slide, turn], poses)
+
+    def moved(q_s: float, q_t: float, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
+        m = np.eye(4)
+        m[:3, :3] = so3_exp(np.asarray(axis) * q_t)
+        m[:3, 3] = [0.02, 0, 0] - m[:3, :3] @ [0.02, 0, 0]
+        m[1, 3] += q_s
+        out = poses.copy()
+        out[1] = poses[0] @ m @ np.linalg.inv(poses[0]) @ poses[1]
+        return out
+
+    for q_s, q_t in ((0.0, 0.0), (0.05, 0.0), (0.0, 1.2), (-0.03, -2.0)):
+        np.testing.assert_allclose(constraint_residuals(constraint, moved(q_s, q_t)), 0, atol=1e-12)
+    # turning about another axis, or moving off the slide, breaks it
+    tilted = constraint_residuals(constraint, moved(0.0, 0.5, (1.0, 0, 0)))
+    assert np.linalg.norm(tilted, axis=1).max() > 0.01
+    off = moved(0.02, 0.3)
+    off[1, :3, 3] += poses[0, :3, :3] @ [0.0, 0.0, 0.02]
+    assert np.linalg.norm(constraint_residuals(constraint, off), axis=1).max() > 0.01
+
+
 def test_refinement_lowers_the_energy_and_pulls_joint_points_together() -> None:
     models, truth, joint = _laptop(1.0)
     constraints = joint_constraints([joint], truth)

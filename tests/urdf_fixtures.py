@@ -67,6 +67,26 @@ def write_chain_model(root: Path, name: str = "9001") -> Path:
     return d
 
 
+def write_slider_plus_model(root: Path, name: str = "9001") -> Path:
+    """The chain model with its drawer sliding on an empty helper link and turning below it on
+    a continuous joint (PartNet-Mobility's ``slider+``); returns its directory."""
+    d = write_chain_model(root, name)
+    text = (d / "mobility.urdf").read_text()
+    text = text.replace(
+        '<child link="link_3"/><parent link="link_0"/>',
+        '<child link="helper"/><parent link="link_0"/>',
+    )
+    text = text.replace(
+        "</robot>",
+        '  <link name="helper"/>\n  <joint name="joint_turn" type="continuous">\n'
+        '    <origin xyz="0.02 0.03 0" rpy="0.3 0 0"/>\n'
+        '    <axis xyz="0 0 1"/><child link="link_3"/><parent link="helper"/>\n'
+        "  </joint>\n</robot>",
+    )
+    (d / "mobility.urdf").write_text(text)
+    return d
+
+
 # A robot description laid out as ROS packages lay them out: the arm's package holds its URDF
 # and most meshes (STL, DAE in millimetres, OBJ, GLB); the gripper's mesh lives in another
 # package, whose folder name differs from the name its package.xml declares.

@@ -31,7 +31,10 @@ class JointInfo:
     Attributes:
         name: the joint's name.
         type: ``"revolute"`` or ``"prismatic"``.
-        parent, child: part indices.
+        parent, child: part indices. A part that slides and turns (``slider+``) is the child
+            of two consecutive joints with the same parent: the slide (prismatic), then the
+            turn (revolute, its axis point given with the slide at rest); docs/PROTOCOL.md
+            "The kinematic tree".
         axis_direction: (3,) float64 unit vector in the parent part's frame, **perturbed**.
         axis_point: (3,) float64 metres, a point on the axis in the parent part's frame,
             **perturbed**.
