@@ -8,12 +8,16 @@ floor. The support is found among the points that lie outside every part's posed
 tracker's own estimates, no ground truth): when most of them lie on one plane, every point of
 that plane is dropped, the ones beside the lowest part included, unless as many of the plane's
 points lie inside the boxes (then the plane is a part's own flat face).
+
+The plane is found by RANSAC in numpy with a fixed seed (:func:`fit_plane`): open3d's
+``segment_plane`` runs its iterations in parallel and, seeded or not, did not return the same
+plane for the same points from one process to the next, which made PPF-Tracker's robot tracks
+differ between two runs of the same evaluation.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 
 from geometry.boxes import box_distance
 
@@ -47,14 +51,9 @@ def support_points(
     outside = box_distance(points, poses, extents).min(axis=1) > box_margin_m
     if outside.sum() < max(min_share * len(points), 10):
         return out
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[outside]))
-    o3d.utility.random.seed(0)
-    model, found = cloud.segment_plane(distance_m, 3, iterations)
-    if len(found) < max(min_share * len(points), 0.5 * outside.sum()):
+    normal, offset, found = fit_plane(points[outside], distance_m, iterations)
+    if found.sum() < max(min_share * len(points), 0.5 * outside.sum()):
         return out
-    normal, offset = np.asarray(model[:3]), float(model[3])
-    offset /= np.linalg.norm(normal)
-    normal = normal / np.linalg.norm(normal)
     up = poses[root, :3, 2]
     if normal @ up < 0:
         normal, offset = -normal, -offset
@@ -67,3 +66,40 @@ def support_points(
     if (on_plane & ~outside).sum() >= (on_plane & outside).sum():
         return out
     return on_plane
+
+
+def fit_plane(
+    points: np.ndarray, distance_m: float, iterations: int, seed: int = 0
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """The plane most points lie on, by RANSAC, refitted to its inliers by least squares.
+
+    Each of ``iterations`` hypotheses is the plane through three points drawn with a generator
+    seeded by ``seed`` (so the same points give the same plane); the one with the most points
+    within ``distance_m`` wins (the first, on a tie), and its inliers are refitted.
+
+    Args:
+        points: (N, 3) metres, N >= 3.
+        distance_m: a point this close to a plane is on it, metres.
+        iterations: number of hypotheses.
+
+    Returns:
+        normal (3,) unit vector, offset (metres, ``normal . x + offset = 0`` on the plane) and
+        (N,) bool, the points within ``distance_m`` of the refitted plane.
+    """
+    points = np.asarray(points, np.float64)
+    rng = np.random.default_rng(seed)
+    a, b, c = points[rng.integers(0, len(points), (3, iterations))]
+    normals = np.cross(b - a, c - a)
+    norms = np.linalg.norm(normals, axis=1)
+    ok = norms > 1e-12  # three distinct, non-collinear points
+    if not ok.any():
+        return np.array([0.0, 0.0, 1.0]), 0.0, np.zeros(len(points), bool)
+    normals = normals[ok] / norms[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, a[ok])
+    counts = (np.abs(points @ normals.T + offsets) < distance_m).sum(axis=0)
+    best = int(np.argmax(counts))
+    inliers = np.abs(points @ normals[best] + offsets[best]) < distance_m
+    centre = points[inliers].mean(axis=0)
+    normal = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][2]
+    offset = -float(normal @ centre)
+    return normal, offset, np.abs(points @ normal + offset) < distance_m

@@ -8,7 +8,7 @@ import numpy as np
 
 from ppf_tracker.lie import so3_exp
 from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, sigma_weights
-from ppf_tracker.support import support_points
+from ppf_tracker.support import fit_plane, support_points
 
 
 def _box_on_floor(rng: np.random.Generator, tilt: np.ndarray):
@@ -22,6 +22,24 @@ def _box_on_floor(rng: np.random.Generator, tilt: np.ndarray):
     pose[:3, 3] = [0, 0, 1.0]
     points = np.vstack([box, floor]) @ pose[:3, :3].T + pose[:3, 3]
     return points, np.r_[np.zeros(len(box), bool), np.ones(len(floor), bool)], pose
+
+
+def test_the_plane_fit_finds_the_plane_and_repeats_itself() -> None:
+    rng = np.random.default_rng(1)
+    normal = np.array([0.2, -0.3, 0.93])
+    normal /= np.linalg.norm(normal)
+    u = np.cross(normal, [1.0, 0, 0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    on = rng.uniform(-0.5, 0.5, (600, 2)) @ np.stack([u, v]) + 0.4 * normal
+    on += rng.normal(0, 0.002, on.shape) * normal
+    points = np.vstack([on, rng.uniform(-0.5, 0.5, (400, 3))])
+    got, offset, inliers = fit_plane(points, 0.008, 100)
+    assert abs(abs(got @ normal) - 1) < 1e-4 and abs(abs(offset) - 0.4) < 2e-3
+    assert inliers[:600].mean() > 0.99 and inliers[600:].mean() < 0.05
+    again = fit_plane(points, 0.008, 100)
+    assert np.array_equal(again[0], got) and again[1] == offset
+    assert np.array_equal(again[2], inliers)
 
 
 def test_the_floor_is_dropped_and_the_object_kept() -> None:
