@@ -85,6 +85,13 @@ def test_labels_the_table_does_not_know_are_listed_in_one_sentence(tmp_path):
     ]
 
 
+def run(*args: str) -> str:
+    """Run one ppfbench command; it must succeed. Returns what it printed."""
+    result = CliRunner().invoke(app, list(args))
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
 def test_the_readme_workflow_on_real_layout_models(tmp_path):
     """PartNet-Mobility directory -> generate -> evaluate (committed checkpoint) -> train ->
     evaluate (the new checkpoint) -> leaderboard, as README "Real PartNet-Mobility models"."""
@@ -92,12 +99,6 @@ def test_the_readme_workflow_on_real_layout_models(tmp_path):
     root = tmp_path / "partnet-mobility"
     for i, model in enumerate(("10211", "10356", "11242")):
         write_real_layout(make_object("laptop", i), root / model, labels, model_cat)
-    runner = CliRunner()
-
-    def run(*args: str) -> str:
-        result = runner.invoke(app, list(args))
-        assert result.exit_code == 0, result.output
-        return result.output
 
     store = str(tmp_path / "pm_real.zarr")
     said = run(
@@ -129,12 +130,6 @@ def test_a_part_that_slides_and_turns_is_generated_tracked_and_scored_on_both(tm
     root = tmp_path / "partnet-mobility"
     for model in ("9001", "9002"):
         write_slider_plus_model(root, model)
-    runner = CliRunner()
-
-    def run(*args: str) -> str:
-        result = runner.invoke(app, list(args))
-        assert result.exit_code == 0, result.output
-        return result.output
 
     store_path = str(tmp_path / "s.zarr")
     run(
