@@ -5,7 +5,8 @@ writes in its format. Links connected by fixed joints are merged into one rigid 
 mesh is expressed in the frame of its root link (the link of the part nearest the URDF root).
 
 Part order: the URDF root's part first, then the child part of every moving joint in the order
-the joints appear in ``mobility.urdf`` (this is the part order of our tables).
+the joints appear in ``mobility.urdf`` (this is the part order of our tables; a slider+ part
+takes its turn joint's place, and its slide is listed just before the turn).
 
 A ``slider+`` part (a prismatic joint to a link without geometry, the helper, whose only child
 hangs on a continuous or revolute joint) is one part with two joints, the slide then the turn,
@@ -99,7 +100,8 @@ class ArticulatedObject:
         source_dir: the directory.
         urdf_path: its ``mobility.urdf``.
         parts: the parts, in table order.
-        joints: the moving joints, in URDF order.
+        joints: the moving joints, in URDF order (a slider+ part's slide moved to just before
+            its turn).
         merged_joints: moving joints merged into their parent part, name -> the state they
             are held at.
         unknown_labels: semantics labels the part-name table (:mod:`datasets.part_names`)

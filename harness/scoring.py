@@ -50,7 +50,12 @@ def part_joint_states(
     A slider+ part (a prismatic then a revolute joint, docs/PROTOCOL.md) reads its slide with
     the turn taken out (:func:`geometry.joints.slide_state_from_poses`).
     """
-    if len(joints) == 2:
+    if len(joints) > 1:
+        if [j.type for j in joints] != ["prismatic", "revolute"]:
+            raise ValueError(
+                f"part {joints[0].child} has joints {[j.type for j in joints]}; a part with two "
+                "joints must slide, then turn (prismatic, revolute)"
+            )
         slide, turn = joints
         d_t, p_t = np.asarray(turn.axis_direction), np.asarray(turn.axis_point)
         return [

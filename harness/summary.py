@@ -97,7 +97,7 @@ def summarise(
                 if len(g):
                     jtype = g["joint_type"].iloc[0]
                     # a slider+ part's turn (results written before it existed have no column)
-                    jtype2 = g["joint2_type"].iloc[0] if "joint2_type" in g else ""
+                    jtype2 = g["joint2_type"].fillna("").iloc[0] if "joint2_type" in g else ""
                     row.update(
                         rot_err_deg=g["rot_err_deg"].mean(),
                         trans_err_m=g["trans_err_m"].mean(),

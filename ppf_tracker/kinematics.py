@@ -8,8 +8,10 @@ same camera-frame point under the parent's and the child's poses:
 - prismatic: the child's origin and three axis tips, compared after projecting out the sliding
   direction (the child may only slide along it, without turning);
 - a part that slides and turns (two joints with the same child, the slide first: PROTOCOL.md's
-  slider+ parts): two points on the turn's axis, compared after projecting out the slide
-  direction (the child may turn about the axis and slide along the slide direction).
+  slider+ parts): two points on the turn's axis; the first is compared after projecting out the
+  slide direction, the axis direction (second minus first) as it is (the child may turn about
+  the axis and slide along the slide direction; projecting both points would leave the axis
+  free to tilt towards the slide when it is perpendicular to it).
 """
 
 from __future__ import annotations
@@ -53,12 +55,15 @@ class JointConstraint:
         parent_points: (M, 3) metres, parent frame.
         child_points: (M, 3) metres, child frame; the same physical points.
         slide_direction: (3,) parent frame for a prismatic joint (projected out), else None.
+        turn_axis: a slider+ part: the two points are its turn axis; the residual rows are the
+            first point's disagreement without the slide and the axis direction's.
     """
 
     joint: Joint
     parent_points: np.ndarray
     child_points: np.ndarray
     slide_direction: np.ndarray | None
+    turn_axis: bool = False
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -81,7 +86,8 @@ def joint_constraints(joints: list[Joint], poses: np.ndarray) -> list[JointConst
             parent_pts = np.stack([turn.axis_point, turn.axis_point + AXIS_SPAN_M * t]).astype(
                 float
             )
-            out.append(JointConstraint(j, parent_pts, apply(child_from_parent, parent_pts), d))
+            child_pts = apply(child_from_parent, parent_pts)
+            out.append(JointConstraint(j, parent_pts, child_pts, d, turn_axis=True))
         elif j.type == "revolute":
             parent_pts = np.stack([j.axis_point, j.axis_point + AXIS_SPAN_M * d]).astype(float)
             out.append(JointConstraint(j, parent_pts, apply(child_from_parent, parent_pts), None))
@@ -99,5 +105,14 @@ def constraint_residuals(c: JointConstraint, poses: np.ndarray) -> np.ndarray:
     r = b - a
     if c.slide_direction is not None:
         s = poses[c.joint.parent, :3, :3] @ c.slide_direction
+        if c.turn_axis:
+            return turn_axis_rows(r, np.eye(3) - np.outer(s, s))
         r = r - np.outer(r @ s, s)
     return r
+
+
+def turn_axis_rows(per_point: np.ndarray, proj: np.ndarray) -> np.ndarray:
+    """A slider+ constraint's two rows from its two points' rows (residuals (2, 3) or Jacobians
+    (2, 3, n)): the axis base with the slide projected out (``proj``, (3, 3)), and the axis
+    direction (second point minus first) as it is."""
+    return np.stack([proj @ per_point[0], per_point[1] - per_point[0]])

@@ -30,7 +30,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from geometry.rigid import apply, invert
-from ppf_tracker.kinematics import JointConstraint, constraint_residuals
+from ppf_tracker.kinematics import JointConstraint, constraint_residuals, turn_axis_rows
 from ppf_tracker.lie import se3_exp, se3_log, skew
 
 
@@ -311,7 +311,10 @@ def _add_constraint(
     if c.slide_direction is not None:
         s = poses[a, :3, :3] @ c.slide_direction
         proj = np.eye(3) - np.outer(s, s)
-        ja, jb = proj @ ja, proj @ jb
+        if c.turn_axis:
+            ja, jb = turn_axis_rows(ja, proj), turn_axis_rows(jb, proj)
+        else:
+            ja, jb = proj @ ja, proj @ jb
     blocks = {a: ja, b: jb}
     for i, ji in blocks.items():
         si = slice(6 * i, 6 * i + 6)

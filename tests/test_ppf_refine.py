@@ -7,7 +7,7 @@ import numpy as np
 
 from geometry.rigid import apply
 from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
-from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
+from ppf_tracker.kinematics import AXIS_SPAN_M, Joint, constraint_residuals, joint_constraints
 from ppf_tracker.lie import se3_exp, so3_exp, so3_log
 from ppf_tracker.refine import (
     PartModel,
@@ -80,9 +80,10 @@ def test_a_part_that_slides_and_turns_is_one_constraint_free_in_both() -> None:
 
     for q_s, q_t in ((0.0, 0.0), (0.05, 0.0), (0.0, 1.2), (-0.03, -2.0)):
         np.testing.assert_allclose(constraint_residuals(constraint, moved(q_s, q_t)), 0, atol=1e-12)
-    # turning about another axis, or moving off the slide, breaks it
-    tilted = constraint_residuals(constraint, moved(0.0, 0.5, (1.0, 0, 0)))
-    assert np.linalg.norm(tilted, axis=1).max() > 0.01
+    # turning about another axis, or moving off the slide, breaks it; a small tilt of the turn
+    # axis towards the slide (perpendicular to it here) is charged to first order
+    tilted = constraint_residuals(constraint, moved(0.0, 0.05, (1.0, 0, 0)))
+    assert np.linalg.norm(tilted, axis=1).max() > 0.8 * 0.05 * AXIS_SPAN_M
     off = moved(0.02, 0.3)
     off[1, :3, 3] += poses[0, :3, :3] @ [0.0, 0.0, 0.02]
     assert np.linalg.norm(constraint_residuals(constraint, off), axis=1).max() > 0.01
