@@ -186,6 +186,7 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     joint_ents = _entity_names([j.name for j in joints])
     obs, gt = store.observations(video), store.ground_truth(video)
     gt_poses, gt_extents, labels_all = gt["poses"][:], gt["extents"][:], gt["part_labels"]
+    gt_states = gt["joint_states"][:]
     points_all = obs["points"]
 
     out.mkdir(parents=True, exist_ok=True)
@@ -249,9 +250,14 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
                 pred_extents[i],
                 PRED_COLOR,
             )
-            for joint, ent in zip(joints, joint_ents, strict=True):
+            for j, (joint, ent) in enumerate(zip(joints, joint_ents, strict=True)):
                 parent = gt_poses[t, int(joint.parent)]
-                point = parent[:3, :3] @ np.asarray(joint.axis_point, float) + parent[:3, 3]
+                point = np.asarray(joint.axis_point, float)
+                if j > 0 and joints[j - 1].child == joint.child:  # a slider+ part's turn
+                    slide = joints[j - 1]  # its axis point is given with the slide at rest
+                    q = gt_states[t, j - 1] - np.clip(0.0, slide.lower, slide.upper)
+                    point = point + q * np.asarray(slide.axis_direction, float)
+                point = parent[:3, :3] @ point + parent[:3, 3]
                 direction = parent[:3, :3] @ np.asarray(joint.axis_direction, float)
                 direction = direction / max(np.linalg.norm(direction), 1e-12) * arrow_len
                 rec.log(

@@ -20,6 +20,7 @@ from geometry.joints import joint_motion
 from geometry.rigid import apply, invert, make_pose
 from harness.episode import EpisodeResult
 from harness.scoring import score_episode
+from leaderboards.recordings import record_video, verify_recording
 from ppfbench.cli import app
 from tests.partnet_fixtures import REAL_LABELS, write_real_layout
 from tests.urdf_fixtures import write_slider_plus_model
@@ -152,6 +153,9 @@ def test_a_part_that_slides_and_turns_is_generated_tracked_and_scored_on_both(tm
         assert (drawer["joint_unit"], drawer["joint2_unit"]) == ("m", "deg")
         assert np.isfinite(drawer["joint_err"]) and np.isfinite(drawer["joint2_err"])
         assert np.isnan(summary.loc[(method, "door"), "joint2_err"])
+    # the failure recording draws both of the drawer's axes and passes `rerun rrd verify`
+    (video,) = pd.read_parquet(results / "per_frame.parquet")["video"].unique()
+    verify_recording(record_video(results, "icp", video, tmp_path / "recordings"))
 
     # Known answers: the ground truth scores zero; the drawer moved 1 cm along its slide (in
     # the body's frame) scores 0.01 m on the slide and nothing on the turn.
