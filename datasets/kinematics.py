@@ -34,8 +34,9 @@ class SapienKinematics:
     """Per-part link poses of an articulated object for a joint state, computed by SAPIEN.
 
     Args:
-        obj: the object; its ``urdf_path`` is loaded with a fixed root at the identity, so poses
-            are in the object's (root link's) frame.
+        obj: the object; its ``urdf_path`` is loaded with a fixed root at the identity, and
+            poses are in the object's canonical frame: the root link's turned by
+            ``obj.canonical_from_root`` (the identity for the procedural families).
     """
 
     def __init__(self, obj: ArticulatedObject) -> None:
@@ -65,6 +66,8 @@ class SapienKinematics:
             dtype=np.int64,
         )
         self._held = np.array([obj.merged_joints[n] for n in held], dtype=np.float64)
+        turned = not np.array_equal(obj.canonical_from_root, np.eye(3))
+        self._canonical = make_pose(obj.canonical_from_root) if turned else None
 
     def link_poses(self, qpos: np.ndarray) -> np.ndarray:
         """Poses of every part's root link for one joint state.
@@ -73,7 +76,7 @@ class SapienKinematics:
             qpos: (J,) float64, joint states in the object's joint order (radians, metres).
 
         Returns:
-            (K, 4, 4) float64 ``object_from_link``.
+            (K, 4, 4) float64 ``object_from_link`` (the object's canonical frame).
         """
         full = np.concatenate([np.asarray(qpos, dtype=np.float64), self._held])
         self._art.set_qpos(full.astype(np.float32)[self._perm])
@@ -81,7 +84,7 @@ class SapienKinematics:
         for k, link in enumerate(self._part_links):
             m = link.entity_pose.to_transformation_matrix().astype(np.float64)
             out[k] = make_pose(orthonormalise(m[:3, :3]), m[:3, 3])
-        return out
+        return out if self._canonical is None else self._canonical @ out
 
     def trajectory_link_poses(self, qpos: np.ndarray) -> np.ndarray:
         """(T, K, 4, 4) float64 ``object_from_link`` for (T, J) joint states."""

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from datasets.canonical_frames import canonical_turn
 from datasets.mesh_refs import MeshRefError, resolve_mesh_ref
 from datasets.part_names import name_parts
 from datasets.render.base import MeshArrays
@@ -106,6 +107,9 @@ class ArticulatedObject:
             are held at.
         unknown_labels: semantics labels the part-name table (:mod:`datasets.part_names`)
             does not know for this category; those parts are named by their labels.
+        canonical_from_root: (3, 3) the quarter turn about z from the root frame to the
+            category's canonical frame (:mod:`datasets.canonical_frames`; the identity for the
+            procedural families and robots).
     """
 
     category: str
@@ -116,6 +120,7 @@ class ArticulatedObject:
     joints: tuple[Joint, ...]
     merged_joints: dict[str, float] = field(default_factory=dict)
     unknown_labels: tuple[str, ...] = ()
+    canonical_from_root: np.ndarray = field(default_factory=lambda: np.eye(3))
 
     @property
     def part_names(self) -> list[str]:
@@ -401,7 +406,10 @@ def load_urdf(
             parent_from_joint = helper_at_rest @ _origin(el.find("origin"))
         parent = index[part_root[parent_link]]
         joints.append(_joint(el, urdf_path, parent, index[child_link], parent_from_joint))
-    names, unknown = _part_names(category, parts, part_labels, joints, bool(labels))
+    canonical_from_root = _canonical_from_root(category, parts, joints)
+    names, unknown = _part_names(
+        category, parts, part_labels, joints, bool(labels), canonical_from_root
+    )
     parts = [dataclasses.replace(p, name=name) for p, name in zip(parts, names, strict=True)]
     return ArticulatedObject(
         category,
@@ -412,6 +420,7 @@ def load_urdf(
         tuple(joints),
         merged_joints=merged,
         unknown_labels=tuple(unknown),
+        canonical_from_root=canonical_from_root,
     )
 
 
@@ -441,16 +450,19 @@ def _part_names(
     labels: list[str | None],
     joints: list[Joint],
     map_labels: bool,
+    canonical_from_root: np.ndarray,
 ) -> tuple[list[str], list[str]]:
     """Each part's name and the labels the part-name table does not know.
 
     With ``map_labels`` (a PartNet-Mobility model) the table of :mod:`datasets.part_names`
-    names the labelled parts; a part it leaves unnamed is called by its label, else by its root
-    link, and a name shared by several parts is numbered (``drawer_0`` ...)."""
+    names the labelled parts (its orders read in the canonical frame); a part it leaves
+    unnamed is called by its label, else by its root link, and a name shared by several parts
+    is numbered (``drawer_0`` ...)."""
     mapped: list[str | None] = [None] * len(parts)
     unknown: list[str] = []
     if map_labels:
-        mapped, unknown = name_parts(category, labels, _rest_centroids(parts, joints))
+        centroids = _rest_centroids(parts, _rest_frames(parts, joints)) @ canonical_from_root.T
+        mapped, unknown = name_parts(category, labels, centroids)
     bases = [m or label or p.root_link for m, label, p in zip(mapped, labels, parts, strict=True)]
     seen: dict[str, int] = {}
     names = []
@@ -461,8 +473,8 @@ def _part_names(
     return names, unknown
 
 
-def _rest_centroids(parts: list[Part], joints: list[Joint]) -> np.ndarray:
-    """(K, 3) float64: each part's mean mesh vertex in the root frame at the rest state."""
+def _rest_frames(parts: list[Part], joints: list[Joint]) -> dict[int, np.ndarray]:
+    """Part index -> (4, 4) ``root_from_part`` (root-link frames) at the rest state."""
     root_from_part: dict[int, np.ndarray] = {0: make_pose()}
     while len(root_from_part) < len(parts):
         grown = False
@@ -475,11 +487,32 @@ def _rest_centroids(parts: list[Part], joints: list[Joint]) -> np.ndarray:
                 grown = True
         if not grown:
             break
+    return root_from_part
+
+
+def _rest_centroids(parts: list[Part], frames: dict[int, np.ndarray]) -> np.ndarray:
+    """(K, 3) float64: each part's mean mesh vertex in the root frame at the rest state."""
     return np.array(
         [
-            apply(root_from_part.get(i, make_pose()), p.mesh.vertices.mean(axis=0)[None])[0]
+            apply(frames.get(i, make_pose()), p.mesh.vertices.mean(axis=0)[None])[0]
             for i, p in enumerate(parts)
         ]
+    )
+
+
+def _canonical_from_root(category: str, parts: list[Part], joints: list[Joint]) -> np.ndarray:
+    """(3, 3) the quarter turn about z from the root frame to the canonical frame
+    (:mod:`datasets.canonical_frames`)."""
+    frames = _rest_frames(parts, joints)
+    joint_frames = [frames.get(j.parent, make_pose()) @ j.parent_from_joint for j in joints]
+    return canonical_turn(
+        category,
+        _rest_centroids(parts, frames),
+        np.array([f[:3, 3] for f in joint_frames]).reshape(-1, 3),
+        np.array([f[:3, :3] @ j.axis for f, j in zip(joint_frames, joints, strict=True)]).reshape(
+            -1, 3
+        ),
+        [j.type for j in joints],
     )
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from scipy.spatial.transform import Rotation
 
 from datasets.spec import ObjectSpec
 from geometry.rigid import apply, from_urdf_origin, invert
@@ -37,6 +38,7 @@ def write_real_layout(
     labels: dict[str, str],
     model_cat: str,
     reverse: bool = False,
+    quarter_turns: int = 0,
 ) -> Path:
     """Write ``spec`` (a one-level tree: every joint's parent is the root) to ``out``.
 
@@ -47,6 +49,8 @@ def write_real_layout(
         model_cat: meta.json's category (``"Laptop"``).
         reverse: list the moving parts in reverse joint order (their names must then come
             from the part-name table's order rule, not from the URDF's order).
+        quarter_turns: turn the model about the up axis by this many quarter turns in its
+            root frame (its front no longer at +y, as a dataset's own alignment may have it).
     """
     if any(j.parent != spec.links[0].name for j in spec.joints):
         raise ValueError("write_real_layout takes one-level trees only")
@@ -87,7 +91,10 @@ def write_real_layout(
         ET.SubElement(el, "limit", lower=repr(j.lower), upper=repr(j.upper))
     add_link(body, np.eye(4), np.zeros(3))
     fixed = ET.SubElement(robot, "joint", name=f"joint_{len(joints)}", type="fixed")
-    ET.SubElement(fixed, "origin", xyz="0 0 0", rpy=_fmt(Y_UP_RPY))
+    turn = Rotation.from_euler("z", quarter_turns * np.pi / 2) * Rotation.from_euler(
+        "xyz", Y_UP_RPY
+    )
+    ET.SubElement(fixed, "origin", xyz="0 0 0", rpy=_fmt(turn.as_euler("xyz")))
     ET.SubElement(fixed, "child", link=link_of[body])
     ET.SubElement(fixed, "parent", link="base")
     ET.indent(robot)

@@ -11,6 +11,7 @@ from datasets.kinematics import SapienKinematics
 from datasets.partnet_loader import load_partnet
 from datasets.partnet_writer import write_partnet_dir
 from datasets.procedural import CATEGORIES, make_object
+from geometry.rigid import make_pose
 from tests.geometry import axis_angle as _axis_angle
 from tests.geometry import rpy as _rpy
 from tests.urdf_fixtures import write_chain_model
@@ -67,8 +68,9 @@ def _check(obj, rng: np.random.Generator, n_states: int = 5) -> float:
         q = rng.uniform(obj.limits[:, 0], obj.limits[:, 1])
         ours = kin.link_poses(q)
         ref = urdf_fk(text, {j.name: float(v) for j, v in zip(obj.joints, q, strict=True)})
+        canonical = make_pose(obj.canonical_from_root)  # poses are in the canonical frame
         for k, part in enumerate(obj.parts):
-            worst = max(worst, float(np.abs(ours[k] - ref[part.root_link]).max()))
+            worst = max(worst, float(np.abs(ours[k] - canonical @ ref[part.root_link]).max()))
     return worst
 
 
