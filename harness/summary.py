@@ -43,6 +43,20 @@ def _per_video(rows: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _joint_cells(rows: pd.DataFrame, which: str) -> dict:
+    """``joint{which}_err`` and ``joint{which}_unit`` of one (category, part) cell: the mean
+    error and its unit, NaN and ``mixed`` where the category's instances have joints of different
+    types at this part (their errors have different units), NaN and empty without a joint.
+    Results written before slider+ parts have no ``joint2_type`` column."""
+    column = f"joint{which}_type"
+    types = set(rows[column].dropna()) - {""} if column in rows else set()
+    if len(types) > 1:
+        return {f"joint{which}_err": np.nan, f"joint{which}_unit": "mixed"}
+    jtype = types.pop() if types else ""
+    err = rows[f"joint{which}_err"].mean() if jtype else np.nan
+    return {f"joint{which}_err": err, f"joint{which}_unit": _JOINT_UNIT[jtype]}
+
+
 def summarise(
     per_frame: pd.DataFrame,
     failures: pd.DataFrame,
@@ -95,9 +109,6 @@ def summarise(
                     "n_frames": len(g),
                 }
                 if len(g):
-                    jtype = g["joint_type"].iloc[0]
-                    # a slider+ part's turn (results written before it existed have no column)
-                    jtype2 = g["joint2_type"].fillna("").iloc[0] if "joint2_type" in g else ""
                     row.update(
                         rot_err_deg=g["rot_err_deg"].mean(),
                         trans_err_m=g["trans_err_m"].mean(),
@@ -108,10 +119,8 @@ def summarise(
                         acc_10deg10cm=accuracy(
                             g["rot_err_deg"], g["trans_err_m"], *ACCURACY_THRESHOLDS["10deg10cm"]
                         ),
-                        joint_err=g["joint_err"].mean() if jtype else np.nan,
-                        joint_unit=_JOINT_UNIT[jtype],
-                        joint2_err=g["joint2_err"].mean() if jtype2 else np.nan,
-                        joint2_unit=_JOINT_UNIT[jtype2],
+                        **_joint_cells(g, ""),
+                        **_joint_cells(g, "2"),
                         last_rot_err_deg=pv["last_rot"].mean(),
                         last_trans_err_m=pv["last_trans"].mean(),
                         drift_rot_deg_per_100=pv["slope_rot"].mean(),
