@@ -66,6 +66,8 @@ class SapienKinematics:
             dtype=np.int64,
         )
         self._held = np.array([obj.merged_joints[n] for n in held], dtype=np.float64)
+        # unturned objects skip the product, which would turn a -0.0 into +0.0 (stores stay
+        # byte-identical)
         turned = not np.array_equal(obj.canonical_from_root, np.eye(3))
         self._canonical = make_pose(obj.canonical_from_root) if turned else None
 

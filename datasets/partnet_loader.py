@@ -236,17 +236,21 @@ def _part_mesh(
     return mesh
 
 
-def _is_slider_helper(robot: ET.Element, link: str, merged: dict[str, float]) -> bool:
+def _is_slider_helper(
+    link: str,
+    parent_of: dict[str, tuple[str, ET.Element]],
+    children: dict[str, list[tuple[str, ET.Element]]],
+    merged: dict[str, float],
+) -> bool:
     """True for a link that a prismatic joint moves and whose only child hangs on a continuous
     or revolute joint, neither of them merged (PartNet-Mobility's ``slider+`` parts)."""
-    parent = [j for j in robot.findall("joint") if j.find("child").get("link") == link]
-    children = [j for j in robot.findall("joint") if j.find("parent").get("link") == link]
+    if link not in parent_of or len(children[link]) != 1:
+        return False
+    slide, turn = parent_of[link][1], children[link][0][1]
     return (
-        len(parent) == 1
-        and parent[0].get("type") == "prismatic"
-        and len(children) == 1
-        and children[0].get("type") in ("continuous", "revolute")
-        and not {parent[0].get("name"), children[0].get("name")} & set(merged)
+        slide.get("type") == "prismatic"
+        and turn.get("type") in ("continuous", "revolute")
+        and not {slide.get("name"), turn.get("name")} & set(merged)
     )
 
 
@@ -365,7 +369,7 @@ def load_urdf(
     helpers = {
         link
         for link in link_names
-        if _is_slider_helper(robot, link, merged) and not _has_mesh(robot, link)
+        if _is_slider_helper(link, parent_of, children, merged) and not _has_mesh(robot, link)
     }
     part_roots = [roots[0]] + [
         el.find("child").get("link") for el in moving if el.find("child").get("link") not in helpers
@@ -406,9 +410,11 @@ def load_urdf(
             parent_from_joint = helper_at_rest @ _origin(el.find("origin"))
         parent = index[part_root[parent_link]]
         joints.append(_joint(el, urdf_path, parent, index[child_link], parent_from_joint))
-    canonical_from_root = _canonical_from_root(category, parts, joints)
+    frames = _rest_frames(parts, joints)
+    centroids = _rest_centroids(parts, frames)
+    canonical_from_root = _canonical_from_root(category, frames, centroids, joints)
     names, unknown = _part_names(
-        category, parts, part_labels, joints, bool(labels), canonical_from_root
+        category, parts, part_labels, bool(labels), centroids @ canonical_from_root.T
     )
     parts = [dataclasses.replace(p, name=name) for p, name in zip(parts, names, strict=True)]
     return ArticulatedObject(
@@ -448,20 +454,19 @@ def _part_names(
     category: str,
     parts: list[Part],
     labels: list[str | None],
-    joints: list[Joint],
     map_labels: bool,
-    canonical_from_root: np.ndarray,
+    centroids: np.ndarray,
 ) -> tuple[list[str], list[str]]:
     """Each part's name and the labels the part-name table does not know.
 
     With ``map_labels`` (a PartNet-Mobility model) the table of :mod:`datasets.part_names`
-    names the labelled parts (its orders read in the canonical frame); a part it leaves
+    names the labelled parts (its orders read from ``centroids``, (K, 3), the parts' rest
+    centroids in the canonical frame); a part it leaves
     unnamed is called by its label, else by its root link, and a name shared by several parts
     is numbered (``drawer_0`` ...)."""
     mapped: list[str | None] = [None] * len(parts)
     unknown: list[str] = []
     if map_labels:
-        centroids = _rest_centroids(parts, _rest_frames(parts, joints)) @ canonical_from_root.T
         mapped, unknown = name_parts(category, labels, centroids)
     bases = [m or label or p.root_link for m, label, p in zip(mapped, labels, parts, strict=True)]
     seen: dict[str, int] = {}
@@ -500,14 +505,15 @@ def _rest_centroids(parts: list[Part], frames: dict[int, np.ndarray]) -> np.ndar
     )
 
 
-def _canonical_from_root(category: str, parts: list[Part], joints: list[Joint]) -> np.ndarray:
+def _canonical_from_root(
+    category: str, frames: dict[int, np.ndarray], centroids: np.ndarray, joints: list[Joint]
+) -> np.ndarray:
     """(3, 3) the quarter turn about z from the root frame to the canonical frame
-    (:mod:`datasets.canonical_frames`)."""
-    frames = _rest_frames(parts, joints)
+    (:mod:`datasets.canonical_frames`), from the rest frames and centroids of the parts."""
     joint_frames = [frames.get(j.parent, make_pose()) @ j.parent_from_joint for j in joints]
     return canonical_turn(
         category,
-        _rest_centroids(parts, frames),
+        centroids,
         np.array([f[:3, 3] for f in joint_frames]).reshape(-1, 3),
         np.array([f[:3, :3] @ j.axis for f, j in zip(joint_frames, joints, strict=True)]).reshape(
             -1, 3

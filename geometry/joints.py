@@ -29,6 +29,7 @@ when the part has not turned.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
@@ -142,6 +143,22 @@ def joint_state_from_poses(
     return twist.reshape(shape)
 
 
+def part_joint_groups(children: Sequence[int]) -> list[list[int]]:
+    """The indices of each child part's joints, in joint order: one joint, or a slider+ part's
+    slide and turn (two consecutive joints with the same child, the slide first).
+
+    Args:
+        children: each joint's child part index, in joint order.
+    """
+    groups: list[list[int]] = []
+    for i, child in enumerate(children):
+        if groups and children[groups[-1][0]] == child:
+            groups[-1].append(i)
+        else:
+            groups.append([i])
+    return groups
+
+
 def slide_state_from_poses(
     parent_pose: ArrayLike,
     child_pose: ArrayLike,
@@ -181,5 +198,6 @@ __all__ = [
     "check_joint_type",
     "joint_motion",
     "joint_state_from_poses",
+    "part_joint_groups",
     "slide_state_from_poses",
 ]

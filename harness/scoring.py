@@ -10,7 +10,12 @@ import pandas as pd
 
 from datasets.store import Store
 from datasets.video_meta import JointMeta
-from geometry.joints import joint_motion, joint_state_from_poses, slide_state_from_poses
+from geometry.joints import (
+    joint_motion,
+    joint_state_from_poses,
+    part_joint_groups,
+    slide_state_from_poses,
+)
 from geometry.rigid import invert
 from harness.episode import EpisodeResult
 from metrics import (
@@ -101,10 +106,9 @@ def score_episode(
     # joint_err / joint_type: the part's (first) joint; joint2_*: a slider+ part's turn
     joint_err = np.full((2, n_frames, n_parts), np.nan)
     joint_type = [[""] * n_parts, [""] * n_parts]
-    for c in sorted({joint.child for joint in meta.joints}):
-        ids = [j for j, joint in enumerate(meta.joints) if joint.child == c]
+    for ids in part_joint_groups([joint.child for joint in meta.joints]):
         joints = [meta.joints[j] for j in ids]
-        p = joints[0].parent
+        p, c = joints[0].parent, joints[0].child
         rest = rest_child_in_parent(joints, all_gt_poses[0, p], all_gt_poses[0, c], gt_q[0, ids])
         q_pred = part_joint_states(joints, pred_poses[:, p], pred_poses[:, c], rest)
         q_true = part_joint_states(joints, gt_poses[:, p], gt_poses[:, c], rest)

@@ -34,6 +34,7 @@ import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
 from datasets.store import Store, StoreError, open_store
+from geometry.joints import part_joint_groups
 from harness.results_io import method_slug, read_json, read_npz, read_parquet
 from infra.storage import Location
 from leaderboards.worst_videos import inspected_methods, select_worst, worst_of_each
@@ -187,6 +188,8 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     obs, gt = store.observations(video), store.ground_truth(video)
     gt_poses, gt_extents, labels_all = gt["poses"][:], gt["extents"][:], gt["part_labels"]
     gt_states = gt["joint_states"][:]
+    groups = part_joint_groups([j.child for j in joints])
+    slide_of = {turn: slide for slide, turn in (g for g in groups if len(g) == 2)}
     points_all = obs["points"]
 
     out.mkdir(parents=True, exist_ok=True)
@@ -253,9 +256,9 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
             for j, (joint, ent) in enumerate(zip(joints, joint_ents, strict=True)):
                 parent = gt_poses[t, int(joint.parent)]
                 point = np.asarray(joint.axis_point, float)
-                if j > 0 and joints[j - 1].child == joint.child:  # a slider+ part's turn
-                    slide = joints[j - 1]  # its axis point is given with the slide at rest
-                    q = gt_states[t, j - 1] - np.clip(0.0, slide.lower, slide.upper)
+                if j in slide_of:  # a slider+ part's turn: its point is given at the slide's rest
+                    slide = joints[slide_of[j]]
+                    q = gt_states[t, slide_of[j]] - np.clip(0.0, slide.lower, slide.upper)
                     point = point + q * np.asarray(slide.axis_direction, float)
                 point = parent[:3, :3] @ point + parent[:3, 3]
                 direction = parent[:3, :3] @ np.asarray(joint.axis_direction, float)

@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 
+from geometry.joints import part_joint_groups
 from geometry.rigid import apply, invert
 
 AXIS_SPAN_M = 0.1
@@ -75,13 +76,12 @@ def joint_constraints(joints: list[Joint], poses: np.ndarray) -> list[JointConst
     """Constraints from the joints and the (K, 4, 4) initial camera_from_part poses: one per
     child part (a slider+ part's slide and turn make one)."""
     out = []
-    for i, j in enumerate(joints):
-        if i > 0 and joints[i - 1].child == j.child:
-            continue  # a slider+ part's turn: made with its slide
+    for group in part_joint_groups([j.child for j in joints]):
+        j = joints[group[0]]
         child_from_parent = invert(poses[j.child]) @ poses[j.parent]
         d = _unit(j.axis_direction)
-        if i + 1 < len(joints) and joints[i + 1].child == j.child:  # slide, then turn
-            turn = joints[i + 1]
+        if len(group) == 2:  # a slider+ part: slide, then turn
+            turn = joints[group[1]]
             t = _unit(turn.axis_direction)
             parent_pts = np.stack([turn.axis_point, turn.axis_point + AXIS_SPAN_M * t]).astype(
                 float

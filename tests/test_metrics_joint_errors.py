@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from geometry.joints import joint_motion, joint_state_from_poses, slide_state_from_poses
+from geometry.joints import (
+    joint_motion,
+    joint_state_from_poses,
+    part_joint_groups,
+    slide_state_from_poses,
+)
 from metrics import joint_state_error
 from tests.geometry import axis_angle as _axis_angle
 from tests.geometry import pose as _pose
@@ -148,3 +153,8 @@ def test_a_part_that_slides_and_turns_gives_back_both_states(seed):
     np.testing.assert_allclose(slide_state_from_poses(parents, still, d_s, p_t, rest), prismatic)
     wrong = joint_state_from_poses(parents, children, "prismatic", d_s, p_t, rest)
     assert np.max(np.abs(wrong - slides)) > 1e-3
+
+
+def test_joints_group_by_child_part_a_slider_plus_pair_together():
+    assert part_joint_groups([1, 2, 2, 3]) == [[0], [1, 2], [3]]
+    assert part_joint_groups([]) == []
