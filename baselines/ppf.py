@@ -81,9 +81,10 @@ class PpfTracker:
             joints,
             init.observation.timestamp,
             getattr(init, "canonical_parts", None) if "canonical_parts" in self.uses else None,
+            init.intrinsics,
         )
 
     def step(self, obs: Observation) -> PartEstimates:
         reset = getattr(obs, "keyframe_poses", None) if "keyframe_reset" in self.uses else None
-        poses, extents = self._tracker.step(obs.points, obs.timestamp, reset)
+        poses, extents = self._tracker.step(obs.points, obs.timestamp, reset, obs.depth, obs.mask)
         return PartEstimates(poses, extents)

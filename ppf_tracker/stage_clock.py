@@ -21,6 +21,7 @@ STAGES = (
     "observed",
     "icp_align",
     "refinement",
+    "relocalise",
     "keyframe_energy",
     "model_fusion",
 )
@@ -31,7 +32,8 @@ removal), inputs (subsampling and normals), encoder (the point network),
 segmentation (part assignment from the mask and the model distances), pairs (pair sampling),
 pair_head (the pair head's distributions), voting (rotation and translation votes, extents),
 observed (each part's points for the refinement), icp_align (open3d ICP from the previous pose),
-refinement (the kinematic refinement, both starts), keyframe_energy (the dynamic rule's energy)
+refinement (the kinematic refinement, both starts), relocalise (the joint search of the child
+parts against the depth image), keyframe_energy (the dynamic rule's energy)
 and model_fusion (growing a part model at a new keyframe)."""
 
 

@@ -36,6 +36,7 @@ import torch
 from scipy.spatial import cKDTree
 
 from geometry.boxes import box_distance
+from geometry.camera import Intrinsics
 from geometry.rigid import apply, invert
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
@@ -50,6 +51,13 @@ from ppf_tracker.refine import (
     refine_poses,
     sigma_weights,
     thin_model,
+)
+from ppf_tracker.relocalise import (
+    DepthView,
+    RelocaliseConfig,
+    best_placement,
+    joint_placements,
+    rest_relations,
 )
 from ppf_tracker.segmentation import assign_points
 from ppf_tracker.stage_clock import StageClock
@@ -90,7 +98,8 @@ class TrackerConfig:
             refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
             is followed instead of left behind (README "PPF-Tracker" has the validation
             figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
-        vote, refine, keyframes: the sub-configurations.
+        vote, refine, keyframes, relocalise: the sub-configurations (``relocalise.py``: a
+            child part is searched along its whole joint against the depth image).
         threads: torch threads (1: the harness runs one tracker per worker process).
         seed: seeds the point and pair sampling (re-seeded at every reset).
     """
@@ -114,6 +123,7 @@ class TrackerConfig:
     vote: VoteConfig = field(default_factory=VoteConfig)
     refine: RefineConfig = field(default_factory=RefineConfig)
     keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
+    relocalise: RelocaliseConfig = field(default_factory=RelocaliseConfig)
     threads: int = 1
     seed: int = 0
 
@@ -121,7 +131,10 @@ class TrackerConfig:
         """A copy with the dataset's own settings (:data:`DATASET_SETTINGS`) applied."""
         changes = DATASET_SETTINGS.get(dataset, {})
         refine = dataclasses.replace(self.refine, **changes.get("refine", {}))
-        return dataclasses.replace(self, refine=refine, **changes.get("tracker", {}))
+        relocalise = dataclasses.replace(self.relocalise, **changes.get("relocalise", {}))
+        return dataclasses.replace(
+            self, refine=refine, relocalise=relocalise, **changes.get("tracker", {})
+        )
 
     def with_keyframes(self, **changes) -> TrackerConfig:
         """A copy with keyframe settings changed (for the ablations)."""
@@ -173,10 +186,17 @@ class PPFTracker:
         return assign_points(mask, distance, self.cfg.segment_sigma_m, self.cfg.segment_max_m)
 
     def _model_distance(self, points: np.ndarray) -> np.ndarray:
-        out = np.full((len(points), self._n_parts), np.inf)
+        """(N, K) metres from each point to each part's posed model; a part whose model has no
+        points yet (none of its points were assigned to it so far) is its posed box, so that it
+        can still be given points (with no distance it never would be)."""
+        out = np.empty((len(points), self._n_parts))
         for k, model in enumerate(self._models):
             if model.tree is not None:
                 out[:, k], _ = model.tree.query(apply(invert(self._poses[k]), points))
+            else:
+                out[:, k] = box_distance(points, self._poses[k : k + 1], self._extents[k : k + 1])[
+                    :, 0
+                ]
         return out
 
     # -- Tracker API -----------------------------------------------------------------------
@@ -189,6 +209,7 @@ class PPFTracker:
         joints: list[Joint],
         timestamp: float | None = None,
         canonical_models: list[np.ndarray] | None = None,
+        intrinsics: Intrinsics | None = None,
     ) -> None:
         """Start a video.
 
@@ -202,6 +223,8 @@ class PPFTracker:
             canonical_models: per part, (M, 3) surface points in the part frame, metres: the
                 part models, kept for the whole video (a privileged control: the paper's
                 canonical clouds); None: the models are built from the observations.
+            intrinsics: the camera of the depth images ``step`` gets (None: no
+                re-localisation).
         """
         unknown = [n for n in part_names if n not in self.ckpt.part_names]
         if unknown:
@@ -222,6 +245,11 @@ class PPFTracker:
         children = {j.child for j in joints}
         self._roots = np.array([k not in children for k in range(self._n_parts)])
         self._root = int(np.flatnonzero(self._roots)[0])
+        self._intrinsics = intrinsics
+        self._search_joints = _searchable_joints(list(joints))
+        self._children = {k: [j.child for j in joints if j.parent == k] for k in range(len(poses))}
+        self._rest = rest_relations(self._poses, {j.child: j.parent for j in self._search_joints})
+        self.relocalise_log: list[tuple[int, int]] = []  # (frame, part) of every re-localisation
         self._time = timestamp
         points = self._without_support(points)
         cloud, _, mask = self._encode(points)
@@ -268,9 +296,13 @@ class PPFTracker:
         points: np.ndarray,
         timestamp: float | None = None,
         keyframe_poses: np.ndarray | None = None,
+        depth: np.ndarray | None = None,
+        object_mask: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Track one frame: (N, 3) camera-frame points and the frame's time (seconds; None:
-        no motion prior) -> (K, 4, 4) poses, (K, 3) extents.
+        no motion prior) -> (K, 4, 4) poses, (K, 3) extents. ``depth`` (H, W) float32 metres
+        and ``object_mask`` (H, W) bool, the frame's depth image and object mask, let a child
+        part be re-localised along its joint (None: not searched).
 
         ``keyframe_poses`` (K, 4, 4), a privileged control (the authors' released evaluation):
         the frame's ground-truth poses, which become every part's pose and keyframe."""
@@ -347,8 +379,55 @@ class PPFTracker:
                 from_votes, energy_votes = refine(votes)
                 if energy_votes < energy:
                     self._poses = from_votes
+        searched = self.cfg.relocalise.enabled and self._intrinsics is not None
+        if searched and depth is not None and object_mask is not None:
+            with clock("relocalise"):
+                self._relocalise(depth, object_mask)
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
+
+    def _relocalise(self, depth: np.ndarray, mask: np.ndarray) -> None:
+        """Search every child part along its joint, parents first (``relocalise.py``); a part
+        placed anew takes its descendants along and starts the next frame without a velocity."""
+        cfg = self.cfg.relocalise
+        view = None
+        for j in self._search_joints:
+            if j.type not in cfg.joint_types:
+                continue
+            view = view or DepthView.of(depth, mask, self._intrinsics, cfg)
+            k = j.child
+            placements = joint_placements(
+                self._poses[j.parent],
+                self._poses[k],
+                j.type,
+                j.axis_direction,
+                j.axis_point,
+                self._rest[k],
+                cfg,
+            )
+            new = best_placement(
+                self._thin_models[k].points,
+                self._poses[k],
+                placements,
+                view,
+                cfg,
+            )
+            if new is None:
+                continue
+            delta = new @ invert(self._poses[k])
+            moved = self._subtree(k)
+            self._poses[moved] = delta @ self._poses[moved]
+            if self._before is not None:
+                self._before[moved] = self._poses[moved]
+            self.relocalise_log.append((self._frame, k))
+
+    def _subtree(self, k: int) -> list[int]:
+        """Part k and every part below it in the kinematic tree."""
+        out, todo = [], [k]
+        while todo:
+            out.append(todo.pop())
+            todo.extend(self._children[out[-1]])
+        return out
 
     def _predicted(self) -> np.ndarray:
         """(K, 4, 4) the last estimates, each child part moved on by ``velocity`` times its
@@ -460,3 +539,17 @@ class PPFTracker:
                         self._set_model(k, observed[k])
                 self._since[k] = 0
                 self.keyframe_log[k].append(self._frame)
+
+
+def _searchable_joints(joints: list[Joint]) -> list[Joint]:
+    """The joints of the child parts with one joint each (a slider+ part's two are not
+    searched), parents before children."""
+    counts: dict[int, int] = {}
+    for j in joints:
+        counts[j.child] = counts.get(j.child, 0) + 1
+    parent = {j.child: j.parent for j in joints}
+
+    def depth(k: int) -> int:
+        return 0 if k not in parent else 1 + depth(parent[k])
+
+    return sorted((j for j in joints if counts[j.child] == 1), key=lambda j: depth(j.child))

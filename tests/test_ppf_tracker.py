@@ -145,3 +145,25 @@ def test_missing_checkpoint_is_refused_before_any_video_and_fails_a_video_it_rea
         make_tracker("ppf-tracker", checkpoints=str(tmp_path / "none")), store, video
     )
     assert result.failure is not None and "no PPF-Tracker checkpoint" in result.failure
+
+
+def test_the_joint_search_runs_inside_the_tracker(tiny_store, checkpoints) -> None:
+    """The opt-in re-localisation (``TrackerConfig.relocalise``) searches every child part of
+    every frame with the depth image and mask the harness serves."""
+    import dataclasses
+
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+
+    store = open_store(tiny_store)
+    tracker = PpfTracker(checkpoints=str(checkpoints))
+    meta = store.videos("test")[0]
+    assert run_episode(tracker, store, meta.video_id).failure is None
+    assert all(frame["relocalise"] == 0 for frame in tracker.stage_frames)  # off by default
+    search = dataclasses.replace(tracker.config.relocalise, enabled=True)
+    tracker.config = dataclasses.replace(tracker.config, relocalise=search)
+    for meta in store.videos("test"):
+        result = run_episode(tracker, store, meta.video_id)
+        assert result.failure is None, result.failure
+        assert len(tracker.stage_frames) == meta.n_frames - 1
+        assert all(frame["relocalise"] > 0 for frame in tracker.stage_frames)
