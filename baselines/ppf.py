@@ -37,6 +37,8 @@ class PpfTracker:
         keyframe_reset: take the ground-truth poses every 15 frames as every part's pose and
             keyframe (privileged: declares ``keyframe_reset``), as the authors' released
             evaluation does.
+        relocalise: search lost child parts along their joints against the depth image
+            (``ppf_tracker/relocalise.py``; off in the full method).
         checkpoints: the folder of ``DATASET/CATEGORY.pt`` checkpoints; None: the committed one.
     """
 
@@ -48,6 +50,7 @@ class PpfTracker:
         canonical: bool = False,
         keyframe_reset: bool = False,
         checkpoints: str | None = None,
+        relocalise: bool = False,
     ) -> None:
         self.uses: frozenset[str] = frozenset(
             name
@@ -56,7 +59,9 @@ class PpfTracker:
         )
         base = TrackerConfig().with_keyframes(mode=keyframes, interval=keyframe_interval)
         self.config = dataclasses.replace(
-            base, refine=dataclasses.replace(base.refine, use_kinematics=kinematics)
+            base,
+            refine=dataclasses.replace(base.refine, use_kinematics=kinematics),
+            relocalise=dataclasses.replace(base.relocalise, enabled=relocalise),
         )
         self.checkpoints = str(checkpoints or CHECKPOINT_DIR)
 

@@ -148,20 +148,17 @@ def test_missing_checkpoint_is_refused_before_any_video_and_fails_a_video_it_rea
 
 
 def test_the_joint_search_runs_inside_the_tracker(tiny_store, checkpoints) -> None:
-    """The opt-in re-localisation (``TrackerConfig.relocalise``) searches every child part of
-    every frame with the depth image and mask the harness serves."""
-    import dataclasses
-
-    from baselines.ppf import PpfTracker
+    """The opt-in re-localisation (the ``ppf-tracker/relocalise`` row) searches every child
+    part of every frame with the depth image and mask the harness serves."""
     from harness.episode import run_episode
+    from trackers.methods import make_tracker
 
     store = open_store(tiny_store)
-    tracker = PpfTracker(checkpoints=str(checkpoints))
+    tracker = make_tracker("ppf-tracker", checkpoints=str(checkpoints))
     meta = store.videos("test")[0]
     assert run_episode(tracker, store, meta.video_id).failure is None
     assert all(frame["relocalise"] == 0 for frame in tracker.stage_frames)  # off by default
-    search = dataclasses.replace(tracker.config.relocalise, enabled=True)
-    tracker.config = dataclasses.replace(tracker.config, relocalise=search)
+    tracker = make_tracker("ppf-tracker/relocalise", checkpoints=str(checkpoints))
     for meta in store.videos("test"):
         result = run_episode(tracker, store, meta.video_id)
         assert result.failure is None, result.failure

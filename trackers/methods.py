@@ -128,6 +128,15 @@ METHODS: tuple[MethodSpec, ...] = (
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
+        "ppf-tracker/relocalise",
+        _PPF,
+        "experimental: also re-localises lost child parts along their joints against the depth "
+        "image (off in ppf-tracker: measured worse on validation videos)",
+        {**_PPF_OPTIONS, "relocalise": True},
+        groups=(),
+        store_check=_PPF_CHECK,
+    ),
+    MethodSpec(
         "ppf-tracker/canonical",
         _PPF,
         "PPF-Tracker whose part models are the ground-truth canonical part clouds (privileged)",
