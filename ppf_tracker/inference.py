@@ -34,8 +34,9 @@ class PairDistributions:
 
 
 def encode_cloud(net: PPFNet, cloud: CloudInputs) -> tuple[torch.Tensor, np.ndarray]:
-    """Per-point features (S, F) and mask logits (S, K) of one cloud, without gradients."""
-    with torch.no_grad():
+    """Per-point features (S, F) and mask logits (S, K) of one cloud (inference mode: no
+    autograd bookkeeping)."""
+    with torch.inference_mode():
         feat, mask = net.encode(
             torch.from_numpy(cloud.points)[None],
             torch.from_numpy(cloud.normals)[None],
@@ -50,7 +51,7 @@ def pair_distributions(
     """The voting distributions of every pair; ``net_parts[pairs.part]`` picks each pair's
     output group (the checkpoint's part index)."""
     i, j = torch.from_numpy(pairs.index[:, 0]), torch.from_numpy(pairs.index[:, 1])
-    with torch.no_grad():
+    with torch.inference_mode():
         logits = net.pairs(feat[i], feat[j], pairs.ppf, torch.from_numpy(net_parts[pairs.part]))
     out = split_outputs(logits, bins)
     return PairDistributions(

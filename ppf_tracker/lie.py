@@ -42,12 +42,14 @@ def so3_log(r: np.ndarray) -> np.ndarray:
 
 
 def se3_exp(xi: np.ndarray) -> np.ndarray:
-    """se(3) vector (6,) = (omega, v) -> (4, 4) pose."""
+    """se(3) vectors (6,) or (K, 6) = (omega, v) -> (4, 4) or (K, 4, 4) poses (a stack in one
+    call: scipy's per-call cost is most of the refinement's own time on a few parts)."""
     return RigidTransform.from_exp_coords(np.asarray(xi, dtype=np.float64)).as_matrix()
 
 
 def se3_log(t: np.ndarray) -> np.ndarray:
-    """(4, 4) pose -> se(3) vector (6,) = (omega, v), the inverse of :func:`se3_exp`."""
+    """(4, 4) or (K, 4, 4) poses -> se(3) vectors (6,) or (K, 6) = (omega, v), the inverse of
+    :func:`se3_exp`."""
     return RigidTransform.from_matrix(np.asarray(t, dtype=np.float64)).as_exp_coords()
 
 

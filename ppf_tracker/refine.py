@@ -142,17 +142,19 @@ def _point_jacobian(y: np.ndarray, pivot: np.ndarray) -> np.ndarray:
     return jac
 
 
-def _about(pivot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Translations by ``+pivot`` and ``-pivot`` as (4, 4) poses."""
-    to, back = np.eye(4), np.eye(4)
-    to[:3, 3], back[:3, 3] = pivot, -pivot
+def _about(pivots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Translations by ``+pivot`` and ``-pivot`` as (K, 4, 4) poses, from (K, 3) pivots."""
+    to = np.tile(np.eye(4), (len(pivots), 1, 1))
+    back = to.copy()
+    to[:, :3, 3], back[:, :3, 3] = pivots, -pivots
     return to, back
 
 
-def _vote_offset(pose: np.ndarray, vote: np.ndarray) -> np.ndarray:
-    """se(3) offset of a pose from its vote, about the pose's own origin (the part centre)."""
-    to, back = _about(pose[:3, 3])
-    return se3_log(back @ pose @ invert(vote) @ to)
+def _offsets(poses: np.ndarray, references: np.ndarray) -> np.ndarray:
+    """(K, 6) se(3) offsets of (K, 4, 4) poses from their references (votes, or the previous
+    estimates), each about the pose's own origin (the part centre)."""
+    to, back = _about(poses[:, :3, 3])
+    return se3_log(back @ poses @ invert(references) @ to)
 
 
 def geometric_residuals(
@@ -239,11 +241,8 @@ def refine_poses(
 
 def _apply_increment(poses: np.ndarray, delta: np.ndarray) -> np.ndarray:
     """Every pose moved by its se(3) block of ``delta``, about its own origin."""
-    updated = []
-    for k in range(len(poses)):
-        to, back = _about(poses[k, :3, 3])
-        updated.append(to @ se3_exp(delta[6 * k : 6 * k + 6]) @ back @ poses[k])
-    return np.stack(updated)
+    to, back = _about(poses[:, :3, 3])
+    return to @ se3_exp(delta.reshape(-1, 6)) @ back @ poses
 
 
 def _linearise(
@@ -264,6 +263,10 @@ def _linearise(
     h = np.zeros((6 * n_parts, 6 * n_parts))
     g = np.zeros(6 * n_parts)
     energy = 0.0
+    vote_offsets = _offsets(poses, votes)
+    moved = (
+        _offsets(poses, previous) if previous is not None and motion_weights is not None else None
+    )
     for k in range(n_parts):
         s = slice(6 * k, 6 * k + 6)
         r, y = geometric_residuals(
@@ -276,9 +279,11 @@ def _linearise(
             w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
             w = w / (len(r) * cfg.geo_sigma_m**2)
             jac = _point_jacobian(y, poses[k, :3, 3])
-            h[s, s] += np.einsum("n,nij,nik->jk", w, jac, jac)
+            # the weight folded in first: the same products and sums, twice as fast as a
+            # three-operand einsum
+            h[s, s] += np.einsum("nij,nik->jk", w[:, None, None] * jac, jac)
             g[s] += np.einsum("n,nij,ni->j", w, jac, r)
-        off = _vote_offset(poses[k], votes[k])
+        off = vote_offsets[k]
         # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
         # (rotation and translation separately: one can be an outlier when the other is not)
         z = w_vote * off**2
@@ -287,12 +292,11 @@ def _linearise(
         robust = 1.0 / (1.0 + np.repeat(z_rt, 3))
         h[s, s] += np.diag(robust * w_vote)
         g[s] += robust * w_vote * off
-        if previous is not None and motion_weights is not None and motion_weights[k].any():
+        if moved is not None and motion_weights[k].any():
             w_motion = motion_weights[k] ** 2
-            moved = _vote_offset(poses[k], previous[k])
-            energy += float(np.sum(w_motion * moved**2))
+            energy += float(np.sum(w_motion * moved[k] ** 2))
             h[s, s] += np.diag(w_motion)
-            g[s] += w_motion * moved
+            g[s] += w_motion * moved[k]
     if cfg.use_kinematics:
         for c in constraints:
             energy += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2

@@ -55,13 +55,21 @@ def fibonacci_cap(n: int, half_angle: float, axis: np.ndarray) -> np.ndarray:
     return cap @ _frame_with_z(axis).T
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) arrays, the same arithmetic without its axis handling (which
+    took a tenth of a vote's time on 256 pairs)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
 def _frame_with_z(axis: np.ndarray) -> np.ndarray:
     """A rotation whose third column is the unit ``axis``."""
     z = axis / np.linalg.norm(axis)
     helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
-    x = np.cross(helper, z)
+    x = _cross(helper, z)
     x /= np.linalg.norm(x)
-    return np.stack([x, np.cross(z, x), z], 1)
+    return np.stack([x, _cross(z, x), z], 1)
 
 
 def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tuple:
@@ -87,12 +95,15 @@ def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tu
 def _interp(prob: np.ndarray, values: np.ndarray, low: float, high: float) -> np.ndarray:
     """Linear interpolation of each row's distribution at (P, M) values -> (P, M)."""
     n = prob.shape[1]
-    pos = np.clip(bin_position(values, low, high, n) - 0.5, 0, n - 1 - 1e-9)
+    pos = bin_position(values, low, high, n)
+    pos -= 0.5
+    np.clip(pos, 0, n - 1 - 1e-9, out=pos)
     lo = pos.astype(np.int64)
     frac = pos - lo
-    a = np.take_along_axis(prob, lo, 1)
-    b = np.take_along_axis(prob, np.minimum(lo + 1, n - 1), 1)
-    return a * (1 - frac) + b * frac
+    # flat indices of each row's bin (lo <= n - 2, so lo + 1 is always in the row)
+    lo += (np.arange(len(prob)) * n).reshape((-1,) + (1,) * (lo.ndim - 1))
+    flat = np.ascontiguousarray(prob).ravel()
+    return flat.take(lo) * (1 - frac) + flat.take(lo + 1) * frac
 
 
 def vote_centre(
@@ -113,9 +124,9 @@ def vote_centre(
     d = p_j - p_i
     d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
     helper = np.where(np.abs(d[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
-    a = np.cross(d, helper)
+    a = _cross(d, helper)
     a /= np.linalg.norm(a, axis=1, keepdims=True)
-    b = np.cross(d, a)
+    b = _cross(d, a)
     theta = np.linspace(0, 2 * np.pi, cfg.circle_samples, endpoint=False)
     foot = p_i + mu[:, None] * d
     votes = (
@@ -150,7 +161,7 @@ def vote_centre(
         wn = w[near]
         jac = np.stack([d[near], radial_dir[near]], 1)  # (n, 2, 3)
         res = np.stack([axial[near], radial[near]], 1)  # (n, 2)
-        h = np.einsum("n,nri,nrj->ij", wn, jac, jac) + 1e-6 * wn.sum() * np.eye(3)
+        h = np.einsum("nri,nrj->ij", wn[:, None, None] * jac, jac) + 1e-6 * wn.sum() * np.eye(3)
         g = np.einsum("n,nri,nr->i", wn, jac, res)
         centre = centre - np.linalg.solve(h, g)
     return np.clip(centre, reference - cfg.centre_window_m, reference + cfg.centre_window_m)
@@ -190,14 +201,16 @@ def vote_orientation(
 
     r0 = reference[:, 0] - (reference[:, 0] @ up) * up
     r0 /= np.linalg.norm(r0)
-    s0 = np.cross(up, r0)
+    s0 = _cross(up, r0)
 
     def right_candidates(phi: np.ndarray) -> np.ndarray:
         return np.cos(phi)[:, None] * r0 + np.sin(phi)[:, None] * s0
 
+    up_x_d = _cross(up, d)
+
     def right_score(cands: np.ndarray) -> np.ndarray:
         p_beta = _interp(beta_prob, d @ cands.T, -1.0, 1.0)
-        positive = (np.cross(up, d) @ cands.T) > 0
+        positive = (up_x_d @ cands.T) > 0
         p_sign = np.where(positive, sign_prob[:, None], 1 - sign_prob[:, None])
         return weights @ (p_beta * p_sign)
 
@@ -209,7 +222,7 @@ def vote_orientation(
         best = phi[int(right_score(right_candidates(phi)).argmax())]
         step /= 5
     right = right_candidates(np.array([best]))[0]
-    return np.stack([right, np.cross(up, right), up], 1)
+    return np.stack([right, _cross(up, right), up], 1)
 
 
 def vote_pose(
