@@ -9,14 +9,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from datasets.config import GeneratorConfig
 from datasets.distractors import make_distractors
 from datasets.kinematics import SapienKinematics
 from datasets.part_frames import compute_part_frames
 from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
-from datasets.render.raycast import RaycastRenderer, SupportRect
+from datasets.render.raycast import RaycastRenderer, SupportRect, hull_vertices
 from datasets.sampling import CANONICAL_POINTS, sample_object_points, surface_points
 from datasets.sensor_noise import apply_sensor_noise
 from datasets.store import DEPTH_UNIT_M, write_video
@@ -82,18 +81,16 @@ def video_rng(
 
 
 def _world_vertices_extremes(
-    obj: ArticulatedObject, world_from_links: np.ndarray
+    hulls: list[np.ndarray], world_from_links: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Min and max (3,) of every part vertex over all frames, world frame.
 
-    Only the vertices of each part's convex hull are moved: the extremes of a mesh in any
+    Only the vertices of each part's convex hull (``hulls``, (H_k, 3) link frame,
+    :func:`datasets.render.raycast.hull_vertices`) are moved: the extremes of a mesh in any
     direction are those of its hull (a robot link's 20k vertices have a few hundred on it).
     """
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for k, part in enumerate(obj.parts):
-        v = part.mesh.vertices
-        if len(v) > 64:
-            v = v[ConvexHull(v).vertices]
+    for k, v in enumerate(hulls):
         world = np.einsum("tij,vj->tvi", world_from_links[:, k, :3, :3], v)
         world += world_from_links[:, k, None, :3, 3]
         lo = np.minimum(lo, world.min(axis=(0, 1)))
@@ -201,10 +198,11 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
     frames = compute_part_frames(obj, kin.link_poses(obj.rest_qpos))
     canonical = canonical_points(obj, frames.link_from_part)
     world_from_object = object_placement(cfg.trajectory, rng)
-    lo, _ = _world_vertices_extremes(obj, world_from_object @ object_from_links)
+    hulls = [hull_vertices(p.mesh.vertices) for p in obj.parts]
+    lo, _ = _world_vertices_extremes(hulls, world_from_object @ object_from_links)
     world_from_object[2, 3] -= lo[2]  # stand on the support over the whole video
     world_from_links = world_from_object @ object_from_links
-    lo, hi = _world_vertices_extremes(obj, world_from_links)
+    lo, hi = _world_vertices_extremes(hulls, world_from_links)
     centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
     half_fov = min(np.arctan(intr.width / 2 / intr.fx), np.arctan(intr.height / 2 / intr.fy))
     if scene.camera == "tripod":

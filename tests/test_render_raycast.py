@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 import trimesh
+from scipy.spatial.transform import Rotation
 
 from datasets.render.base import BACKGROUND, MeshArrays
 from datasets.render.raycast import RaycastRenderer, SupportRect, pixel_rays
@@ -52,7 +53,9 @@ def test_support_plane_depth_matches_the_analytic_plane():
 def test_windowed_cast_equals_a_full_cast_with_occlusion():
     intr = Intrinsics()
     parts = [_box((0.3, 0.2, 0.05), (0, 0, 0.025)), _box((0.05, 0.05, 0.2), (0.05, 0, 0.15))]
-    links = np.stack([make_pose(), make_pose(translation=[0.02, 0.01, 0.0])])
+    # the second part turned as well: each part's rays are cast in its own frame
+    turn = Rotation.from_euler("zx", [30, 10], degrees=True).as_matrix()
+    links = np.stack([make_pose(), make_pose(turn, [0.02, 0.01, 0.0])])
     world_from_camera = look_at(np.array([0.4, -0.5, 0.6]), np.array([0, 0, 0.05]))
     camera_from_world = invert(world_from_camera)
     out = RaycastRenderer(parts, SupportRect(1.5, 1.5), intr).render(camera_from_world, links)

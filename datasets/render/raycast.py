@@ -1,11 +1,16 @@
 """The default renderer: open3d's RaycastingScene on the CPU, plus an analytic support plane.
 
-Rays go through pixel centres with z = 1 in the camera frame, so ``t_hit`` is z-depth. Per frame
-the object's meshes are moved into the camera frame and a scene is built (about 0.2 ms for a few
-thousand triangles); only the rays inside the object's projected bounding rectangle are cast
-(casting costs about 80 ns per ray on one core, hit or miss, so casting all 307k pixels would
-dominate the frame). The support (a table top or the floor) is a rectangle in the world plane
-z = 0, intersected analytically with every ray.
+Rays go through pixel centres with z = 1 in the camera frame, so ``t_hit`` is z-depth. Every
+mesh (a part, in its link frame, or a distractor, in the world frame) gets a scene of its own,
+built once: a frame moves the rays into each mesh's frame instead of moving the mesh into the
+camera frame, so no bounding-volume hierarchy is rebuilt per frame (on the robot arm's 135k
+triangles the rebuild took about 85 ms of a 107 ms cast, measured). A rigid motion keeps the
+ray parameter, so ``t_hit`` in the mesh's frame is still the camera's z-depth. Each mesh's rays
+are only those inside its own projected bounding rectangle (casting costs about 80 ns per ray
+on one core, hit or miss, so casting all 307k pixels would dominate the frame), the rectangle
+from the projection of its convex hull's vertices (the extremes of a projection are at hull
+vertices). The support (a table top or the floor) is a rectangle in the world plane z = 0,
+intersected analytically with every ray.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial import ConvexHull, QhullError
 
 from datasets.render.base import BACKGROUND, MeshArrays, RenderOutput
 from geometry.camera import Intrinsics
@@ -86,12 +92,24 @@ class RaycastRenderer:
         static_meshes: list[MeshArrays] | None = None,
     ) -> None:
         self.intrinsics = intrinsics
-        self._meshes = part_meshes
-        self._static = static_meshes or []
+        self._n_parts = len(part_meshes)
+        self._meshes = list(part_meshes) + list(static_meshes or [])
+        self._ids = list(range(self._n_parts)) + [
+            self._n_parts + 1 + i for i in range(len(static_meshes or []))
+        ]
         self._support = support
         self._max_depth = max_depth
         self._threads = threads
         self._rays = pixel_rays(intrinsics)
+        self._scenes = [self._scene(mesh) for mesh in self._meshes]
+        self._hulls = [hull_vertices(mesh.vertices) for mesh in self._meshes]
+
+    def _scene(self, mesh: MeshArrays) -> o3d.t.geometry.RaycastingScene:
+        scene = o3d.t.geometry.RaycastingScene(nthreads=self._threads)
+        scene.add_triangles(
+            np.ascontiguousarray(mesh.vertices, np.float32), mesh.faces.astype(np.uint32)
+        )
+        return scene
 
     def _object_window(self, verts_cam: np.ndarray) -> tuple[int, int, int, int]:
         """Pixel rectangle (v0, v1, u0, u1) that holds the projection of camera-frame vertices."""
@@ -113,38 +131,44 @@ class RaycastRenderer:
     def render(self, camera_from_world: np.ndarray, world_from_links: np.ndarray) -> RenderOutput:
         """See :class:`datasets.render.base.Renderer`."""
         intr = self.intrinsics
-        n_parts = len(self._meshes)
-        scene = o3d.t.geometry.RaycastingScene(nthreads=self._threads)
-        all_verts = []
-        for k, mesh in enumerate(self._meshes):
-            verts = apply(camera_from_world @ world_from_links[k], mesh.vertices)
-            all_verts.append(verts)
-            scene.add_triangles(verts.astype(np.float32), mesh.faces.astype(np.uint32))
-        ids = list(range(n_parts))
-        for i, mesh in enumerate(self._static):
-            verts = apply(camera_from_world, mesh.vertices)
-            all_verts.append(verts)
-            scene.add_triangles(verts.astype(np.float32), mesh.faces.astype(np.uint32))
-            ids.append(n_parts + 1 + i)
-        v0, v1, u0, u1 = self._object_window(np.concatenate(all_verts))
-
         depth = np.full((intr.height, intr.width), np.inf, dtype=np.float32)
         part_id = np.full((intr.height, intr.width), BACKGROUND, dtype=np.int16)
         if self._support is not None:
             depth = _support_depth(intr, camera_from_world, self._support)
-            part_id[np.isfinite(depth)] = n_parts
-        if v1 > v0 and u1 > u0:
-            rays = o3d.core.Tensor(np.ascontiguousarray(self._rays[v0:v1, u0:u1]))
-            hits = scene.cast_rays(rays, nthreads=self._threads)
-            t_hit = hits["t_hit"].numpy()
-            # Geometry ids were added in part order (then the distractors): map them to ids.
-            geometry = hits["geometry_ids"].numpy().view(np.int32)
-            ids = np.asarray(ids, np.int16)[np.clip(geometry, 0, None)]
+            part_id[np.isfinite(depth)] = self._n_parts
+        for g, (scene, hull, mesh_id) in enumerate(
+            zip(self._scenes, self._hulls, self._ids, strict=True)
+        ):
+            camera_from_mesh = (
+                camera_from_world @ world_from_links[g] if g < self._n_parts else camera_from_world
+            )
+            v0, v1, u0, u1 = self._object_window(apply(camera_from_mesh, hull))
+            if v1 <= v0 or u1 <= u0:
+                continue
+            mesh_from_camera = invert(camera_from_mesh).astype(np.float32)
+            window = self._rays[v0:v1, u0:u1]
+            rays = np.empty_like(window)
+            rays[..., :3] = mesh_from_camera[:3, 3]
+            rays[..., 3:] = window[..., 3:] @ mesh_from_camera[:3, :3].T
+            t_hit = scene.cast_rays(o3d.core.Tensor(rays), nthreads=self._threads)["t_hit"]
+            t_hit = t_hit.numpy()
             window_depth, window_id = depth[v0:v1, u0:u1], part_id[v0:v1, u0:u1]
             nearer = t_hit < window_depth  # a miss is inf and never nearer
             window_depth[nearer] = t_hit[nearer]
-            window_id[nearer] = ids[nearer]
+            window_id[nearer] = mesh_id
         far = depth > self._max_depth  # inf where nothing is hit, so misses land here too
         part_id[far] = BACKGROUND
         depth[far] = 0.0
         return RenderOutput(depth=depth, part_id=part_id)
+
+
+def hull_vertices(vertices: np.ndarray) -> np.ndarray:
+    """(H, 3) the vertices of the convex hull of (V, 3) vertices; all of them for a small mesh
+    (64 or fewer) or a degenerate one (flat), whose hull qhull cannot build."""
+    vertices = np.asarray(vertices, np.float64)
+    if len(vertices) <= 64:
+        return vertices
+    try:
+        return vertices[ConvexHull(vertices).vertices]
+    except QhullError:
+        return vertices
