@@ -25,7 +25,6 @@ from scipy.ndimage import binary_dilation
 
 from geometry.camera import Intrinsics
 from geometry.joints import joint_motion, joint_state_from_poses
-from geometry.rigid import invert
 
 
 @dataclass(frozen=True)
@@ -182,9 +181,3 @@ def best_placement(
     lost = on[0] < cfg.lost_below
     taken = lost and on[best] >= cfg.found_above and score[best] >= score[0] + cfg.margin
     return poses[best] if taken else None
-
-
-def rest_relations(poses: np.ndarray, parents: dict[int, int]) -> dict[int, np.ndarray]:
-    """parent_from_child (4, 4) of every child part at the (K, 4, 4) ``poses``
-    (``parents``: child -> parent index)."""
-    return {c: invert(poses[p]) @ poses[c] for c, p in parents.items()}

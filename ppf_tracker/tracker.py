@@ -37,6 +37,7 @@ from scipy.spatial import cKDTree
 
 from geometry.boxes import box_distance
 from geometry.camera import Intrinsics
+from geometry.joints import part_joint_groups
 from geometry.rigid import apply, invert
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
@@ -57,7 +58,6 @@ from ppf_tracker.relocalise import (
     RelocaliseConfig,
     best_placement,
     joint_placements,
-    rest_relations,
 )
 from ppf_tracker.segmentation import assign_points
 from ppf_tracker.stage_clock import StageClock
@@ -194,9 +194,7 @@ class PPFTracker:
             if model.tree is not None:
                 out[:, k], _ = model.tree.query(apply(invert(self._poses[k]), points))
             else:
-                out[:, k] = box_distance(points, self._poses[k : k + 1], self._extents[k : k + 1])[
-                    :, 0
-                ]
+                out[:, k] = box_distance(points, self._poses[[k]], self._extents[[k]])[:, 0]
         return out
 
     # -- Tracker API -----------------------------------------------------------------------
@@ -248,7 +246,10 @@ class PPFTracker:
         self._intrinsics = intrinsics
         self._search_joints = _searchable_joints(list(joints))
         self._children = {k: [j.child for j in joints if j.parent == k] for k in range(len(poses))}
-        self._rest = rest_relations(self._poses, {j.child: j.parent for j in self._search_joints})
+        self._rest = {  # parent_from_child at frame 0: the joint states are counted from it
+            j.child: invert(self._poses[j.parent]) @ self._poses[j.child]
+            for j in self._search_joints
+        }
         self.relocalise_log: list[tuple[int, int]] = []  # (frame, part) of every re-localisation
         self._time = timestamp
         points = self._without_support(points)
@@ -542,14 +543,12 @@ class PPFTracker:
 
 
 def _searchable_joints(joints: list[Joint]) -> list[Joint]:
-    """The joints of the child parts with one joint each (a slider+ part's two are not
-    searched), parents before children."""
-    counts: dict[int, int] = {}
-    for j in joints:
-        counts[j.child] = counts.get(j.child, 0) + 1
+    """The joints of the child parts with one joint each (a slider+ part's two,
+    ``geometry.joints.part_joint_groups``, are not searched), parents before children."""
     parent = {j.child: j.parent for j in joints}
 
     def depth(k: int) -> int:
         return 0 if k not in parent else 1 + depth(parent[k])
 
-    return sorted((j for j in joints if counts[j.child] == 1), key=lambda j: depth(j.child))
+    single = [joints[g[0]] for g in part_joint_groups([j.child for j in joints]) if len(g) == 1]
+    return sorted(single, key=lambda j: depth(j.child))
