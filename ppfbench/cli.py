@@ -822,9 +822,11 @@ def reproduce(
 ) -> None:
     """The main job: generate, train what is missing, evaluate, leaderboards, recordings.
 
-    Generates the three datasets, makes sure PPF-Tracker has its checkpoints, evaluates every
-    method of the reproduce group on every test split, writes the leaderboards and records the
-    3 worst videos per dataset; an interrupted run resumes."""
+    Generates the three datasets, makes sure PPF-Tracker has its checkpoints, evaluates the
+    methods table's reproduce rows on every test split (its ablation rows on PM-Videos only),
+    and its stride4 rows every 4th frame, writes the leaderboards (REPORTS and REPORTS/stride4)
+    and records the 2 worst videos of each inspected method per dataset; an interrupted run
+    resumes."""
     from datasets.generate import GenerationError
     from datasets.store import StoreError
     from harness.runner import EvaluationError

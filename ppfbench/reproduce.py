@@ -5,8 +5,11 @@ Stages:
 2. PPF-Tracker checkpoints: the committed ones (``ppf_tracker/checkpoints``); a missing one, or
    every one with ``--retrain``, is trained on the store's train split into
    ``DATA/PROFILE/checkpoints``;
-3. evaluate every method of the methods table's ``reproduce`` group on every test split;
-4. write the leaderboards (Tables 1-4 layouts, the ablation table, plots);
+3. evaluate on every test split (:func:`evaluation_runs`): the methods table's ``reproduce``
+   rows on every dataset and its ``ablation`` rows on Table 2's dataset (PM-Videos), then its
+   ``stride4`` rows on every dataset at ``--frame-stride 4``;
+4. write the leaderboards (Tables 1-4 layouts, the ablation table, plots), those of the
+   stride-4 runs in ``stride4/`` beside them;
 5. record, for the rerun viewer, the 2 worst videos per dataset of each method a user is likely
    to inspect (the full configuration of each tracker in the methods table, PPF-Tracker first),
    and link them from the leaderboards' index.md.
@@ -17,6 +20,7 @@ from __future__ import annotations
 import shutil
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from datasets.config import DATASETS, profile_config
@@ -26,13 +30,49 @@ from datasets.store_info import summarise
 from harness.runner import EvalConfig, evaluate
 from leaderboards.build import link_recordings, write_leaderboards
 from leaderboards.recordings import record_worst_of_each
+from leaderboards.tables import TABLE_DATASETS
 from leaderboards.worst_videos import inspected_methods
 from ppf_tracker.checkpoint import CHECKPOINT_DIR
 from trackers.methods import methods_in, option_for
 
-METHODS = methods_in("reproduce")
 WORST_PER_METHOD = 2
 """Stage 5 records this many of the worst videos of each inspected method per dataset."""
+STRIDE4 = 4
+"""The frame stride of the second set of tables (``reports/PROFILE/stride4``)."""
+
+
+@dataclass(frozen=True)
+class EvalRun:
+    """One evaluation of the job: ``methods`` on ``dataset``'s test split every
+    ``frame_stride``-th frame, into ``results/FOLDER``."""
+
+    dataset: str
+    methods: tuple[str, ...]
+    frame_stride: int = 1
+
+    @property
+    def folder(self) -> str:
+        """``DATASET``, or ``DATASET_strideS`` for a strided run."""
+        suffix = "" if self.frame_stride == 1 else f"_stride{self.frame_stride}"
+        return f"{self.dataset}{suffix}"
+
+
+def evaluation_runs() -> tuple[EvalRun, ...]:
+    """The job's evaluations, those of README "Results": at stride 1 the ``reproduce`` rows on
+    every dataset, with the ``ablation`` rows on Table 2's dataset only (Table 2 is a PM-Videos
+    table); then the ``stride4`` rows on every dataset at stride :data:`STRIDE4`."""
+    ablated = TABLE_DATASETS["table2"]
+    stride1 = tuple(
+        EvalRun(
+            ds, methods_in("reproduce", "ablation") if ds == ablated else methods_in("reproduce")
+        )
+        for ds in DATASETS
+    )
+    return stride1 + tuple(EvalRun(ds, methods_in("stride4"), STRIDE4) for ds in DATASETS)
+
+
+METHODS = tuple(dict.fromkeys(m for run in evaluation_runs() for m in run.methods))
+"""Every method the job evaluates, in table order of first appearance."""
 
 
 def _categories(profile: str, dataset: str) -> tuple[str, ...]:
@@ -68,7 +108,7 @@ def reproduce(
     t0 = time.perf_counter()
     root = data / profile
     stores = {ds: root / f"{ds}.zarr" for ds in DATASETS}
-    results = {ds: root / "results" / ds for ds in DATASETS}
+    runs = evaluation_runs()
     stages = 5
 
     def stage(i: int, text: str) -> None:
@@ -92,22 +132,30 @@ def reproduce(
     _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
 
     options = {} if folder == CHECKPOINT_DIR else option_for(METHODS, "checkpoints", str(folder))
-    for ds in DATASETS:
-        stage(3, f"evaluate {len(METHODS)} methods on the {ds} test split -> {results[ds]}")
+    for run in runs:
+        stride = f" (frame stride {run.frame_stride})" if run.frame_stride > 1 else ""
+        target = root / "results" / run.folder
+        what = f"{len(run.methods)} methods on the {run.dataset} test split{stride}"
+        stage(3, f"evaluate {what} -> {target}")
         evaluate(
             EvalConfig(
-                store=str(stores[ds].resolve()),
-                methods=METHODS,
-                method_options=options,
+                store=str(stores[run.dataset].resolve()),
+                methods=run.methods,
+                frame_stride=run.frame_stride,
+                method_options={m: o for m, o in options.items() if m in run.methods},
             ),
-            results[ds],
+            target,
             overwrite=overwrite,
             executor=executor,
-            progress=progress(f"evaluate {ds}"),
+            progress=progress(f"evaluate {run.folder}"),
             workers=workers,
         )
-    stage(4, f"leaderboards -> {boards}")
+    results = {r.dataset: root / "results" / r.folder for r in runs if r.frame_stride == 1}
+    strided = [root / "results" / r.folder for r in runs if r.frame_stride > 1]
+    stage(4, f"leaderboards -> {boards} (stride {STRIDE4}: {boards / 'stride4'})")
     for path in write_leaderboards(list(results.values()), boards):
+        echo(f"  {path}")
+    for path in write_leaderboards(strided, boards / "stride4"):
         echo(f"  {path}")
     recordings = root / "recordings"
     inspected = inspected_methods()

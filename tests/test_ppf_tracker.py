@@ -38,7 +38,7 @@ SMALL = TrainConfig(
 # code paths); the canonical ablations add no code path of their own
 PPF_METHODS = tuple(
     m
-    for m in methods_in("reproduce")
+    for m in methods_in("reproduce", "ablation")
     if m.startswith("ppf-tracker") and (m == "ppf-tracker/release" or "canonical" not in m)
 )
 

@@ -51,8 +51,10 @@ class MethodSpec:
             inputs), ``canonical`` (also the ground-truth canonical part clouds) or ``release``
             (canonical clouds and a ground-truth keyframe reset every 15 frames, the authors'
             released evaluation); Table 2 and the protocol-effect table group rows by it.
-        groups: which runs include it: ``reproduce`` (every table), ``bench`` (timed),
-            ``inspect`` (its worst videos are recorded for the rerun viewer).
+        groups: which runs include it: ``reproduce`` (every dataset's tables), ``ablation``
+            (Table 2's ablations: evaluated on Table 2's dataset only), ``stride4`` (also
+            evaluated at ``--frame-stride 4``), ``bench`` (timed), ``inspect`` (its worst videos
+            are recorded for the rerun viewer).
         store_check: ``"module:function"`` that checks, before any video runs, that the
             method can track a store's categories (PPF-Tracker: a checkpoint per category that
             knows its parts); called as ``function(options, dataset, parts, store)`` and raises
@@ -89,7 +91,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "PPF-Tracker: point-pair voting, dynamic keyframes and kinematic refinement",
         _PPF_OPTIONS,
         table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
-        groups=("reproduce", "bench", "inspect"),
+        groups=("reproduce", "stride4", "bench", "inspect"),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -98,7 +100,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: no keyframes, the previous frame is always the reference",
         {**_PPF_OPTIONS, "keyframes": "none"},
         table2=(("Keyframe selection", "none"),),
-        groups=("reproduce", "bench"),
+        groups=("ablation", "bench"),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -107,6 +109,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: a new keyframe every 15 tracked frames",
         {**_PPF_OPTIONS, "keyframes": "fixed"},
         table2=(("Keyframe selection", "fixed"),),
+        groups=("ablation", "stride4"),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -125,6 +128,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ablation: dynamic keyframes, no kinematic term in the refinement",
         {**_PPF_OPTIONS, "kinematics": False},
         table2=(("Kinematic constraints", "off"),),
+        groups=("ablation",),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -143,6 +147,7 @@ METHODS: tuple[MethodSpec, ...] = (
         _CANONICAL,
         table2=(("Kinematic constraints", "on"), ("Keyframe selection", "dynamic")),
         condition="canonical",
+        groups=("reproduce", "stride4"),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -152,6 +157,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "keyframes": "none"},
         table2=(("Keyframe selection", "none"),),
         condition="canonical",
+        groups=("ablation",),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -161,6 +167,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "keyframes": "fixed"},
         table2=(("Keyframe selection", "fixed"),),
         condition="canonical",
+        groups=("ablation",),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -181,6 +188,7 @@ METHODS: tuple[MethodSpec, ...] = (
         {**_CANONICAL, "kinematics": False},
         table2=(("Kinematic constraints", "off"),),
         condition="canonical",
+        groups=("ablation",),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -190,6 +198,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "ground-truth keyframe reset every 15 frames (privileged)",
         {**_CANONICAL, "keyframe_reset": True},
         condition="release",
+        groups=("reproduce", "stride4"),
         store_check=_PPF_CHECK,
     ),
     MethodSpec(
@@ -197,7 +206,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "baselines.icp:IcpTracker",
         "per-part ICP (open3d, point-to-point); points go to the nearest posed part model",
         {"variant": "point_to_point", "oracle_segmentation": False},
-        groups=("reproduce", "bench", "inspect"),
+        groups=("reproduce", "stride4", "bench", "inspect"),
     ),
     MethodSpec(
         "icp/point-to-plane",
@@ -211,7 +220,7 @@ METHODS: tuple[MethodSpec, ...] = (
         "baselines.icp:IcpTracker",
         "per-part ICP on ground-truth part labels (privileged)",
         {"variant": "point_to_point", "oracle_segmentation": True},
-        groups=("reproduce", "bench"),
+        groups=("reproduce", "stride4", "bench"),
     ),
     MethodSpec(
         "static",
@@ -320,9 +329,10 @@ def check_store_for(
         _resolve(spec.store_check)({**spec.options, **options}, dataset, parts, store)
 
 
-def methods_in(group: str) -> tuple[str, ...]:
-    """Our method names in ``group`` (``reproduce``, ``bench``), in table order."""
-    return tuple(spec.name for spec in METHODS if group in spec.groups)
+def methods_in(*groups: str) -> tuple[str, ...]:
+    """Our method names in any of ``groups`` (``reproduce``, ``ablation``, ``stride4``,
+    ``bench``, ``inspect``), in table order."""
+    return tuple(spec.name for spec in METHODS if set(groups) & set(spec.groups))
 
 
 def methods_for_setting(study: str, setting: str, condition: str = "honest") -> tuple[str, ...]:
