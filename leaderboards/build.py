@@ -151,7 +151,8 @@ def index_markdown(
     out: Path,
     recordings: Sequence[Path] = (),
 ) -> str:
-    """The index page: the results folders used, links to every table, plot and recording.
+    """The index page: the results folders used, links to every table, the leaderboards in
+    ``out``'s subfolders (those with an index), every plot and recording.
 
     ``runs`` are shown as given (:func:`leaderboards.paths.shown_run` makes their paths fit to
     commit).
@@ -170,6 +171,10 @@ def index_markdown(
         links = " · ".join(f"[{ext}]({t.name}.{ext})" for ext in ("md", "csv", "html"))
         lines.append(f"- {t.title}: {links}")
     lines.append(f"- Means over category-parts, per dataset and method: [md]({MEANS})")
+    nested = sorted(p.parent.name for p in Path(out).glob(f"*/{INDEX}"))
+    if nested:  # e.g. reproduce's stride4/: the same tables at --frame-stride 4
+        lines += ["", "## Other leaderboards", ""]
+        lines += [f"- [{name}]({name}/{INDEX})" for name in nested]
     lines += [
         "",
         "Reported rows are the paper's numbers, on the authors' data, which are not public; "

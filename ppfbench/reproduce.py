@@ -153,9 +153,9 @@ def reproduce(
     results = {r.dataset: root / "results" / r.folder for r in runs if r.frame_stride == 1}
     strided = [root / "results" / r.folder for r in runs if r.frame_stride > 1]
     stage(4, f"leaderboards -> {boards} (stride {STRIDE4}: {boards / 'stride4'})")
-    for path in write_leaderboards(list(results.values()), boards):
+    for path in write_leaderboards(strided, boards / "stride4"):  # first: the index links it
         echo(f"  {path}")
-    for path in write_leaderboards(strided, boards / "stride4"):
+    for path in write_leaderboards(list(results.values()), boards):
         echo(f"  {path}")
     recordings = root / "recordings"
     inspected = inspected_methods()

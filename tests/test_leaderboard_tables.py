@@ -767,3 +767,14 @@ def test_written_leaderboards_hold_the_means_linked_from_the_index(results_dir, 
     assert out / "means.md" in write_leaderboards([results_dir], out)
     assert "(means.md)" in (out / "index.md").read_text(encoding="utf-8")
     assert "## pm_videos" in (out / "means.md").read_text(encoding="utf-8")
+
+
+def test_the_index_links_the_leaderboards_of_its_subfolders(results_dir, tmp_path):
+    out = tmp_path / "lb"
+    write_leaderboards([results_dir], out)
+    assert "## Other leaderboards" not in (out / "index.md").read_text(encoding="utf-8")
+    write_leaderboards([results_dir], out / "stride4")
+    write_leaderboards([results_dir], out)
+    text = (out / "index.md").read_text(encoding="utf-8")
+    assert "- [stride4](stride4/index.md)" in text
+    assert "[plots]" not in text  # a folder without an index is not a leaderboard
