@@ -4,7 +4,8 @@
 run.json (docs/RESULTS.md), concatenates them and writes
 
 ```
-OUT/index.md                        links to everything below
+OUT/index.md                        links to everything below, and to the leaderboards of
+                                    OUT's subfolders that hold an index (reproduce's stride4/)
 OUT/<table>.md|.csv|.html           table1, table2 (pm_videos), table3 (reart_videos),
                                     table4 (robotarm_videos), protocol_effect_<dataset> (each
                                     of them): whichever datasets are present

@@ -824,9 +824,9 @@ def reproduce(
 
     Generates the three datasets, makes sure PPF-Tracker has its checkpoints, evaluates the
     methods table's reproduce rows on every test split (its ablation rows on PM-Videos only),
-    and its stride4 rows every 4th frame, writes the leaderboards (REPORTS and REPORTS/stride4)
-    and records the 2 worst videos of each inspected method per dataset; an interrupted run
-    resumes."""
+    and its stride4 rows every 4th frame, writes the leaderboards (--out, and its stride4/ for
+    the stride-4 runs) and records the 2 worst videos of each inspected method per dataset; an
+    interrupted run resumes."""
     from datasets.generate import GenerationError
     from datasets.store import StoreError
     from harness.runner import EvaluationError

@@ -79,7 +79,7 @@ def test_one_configuration_is_evaluated_under_one_name(tiny_store, tmp_path):
     cfg = EvalConfig(store=str(tiny_store), methods=("ppf-tracker", "ppf-tracker/kf-dynamic"))
     with pytest.raises(EvaluationError, match="are one configuration"):
         evaluate(cfg, tmp_path / "r")
-    assert "ppf-tracker/kf-dynamic" not in methods_in("reproduce")
+    assert "ppf-tracker/kf-dynamic" not in methods_in("reproduce", "ablation", "stride4")
 
 
 def test_a_third_party_tracker_is_found_by_its_entry_point(plugin_on_path, tiny_store, tmp_path):

@@ -50,3 +50,59 @@ def test_the_job_runs_readme_results_evaluations() -> None:
         assert runs[ds, 1].folder == ds and runs[ds, STRIDE4].folder == f"{ds}_stride4"
     # every Table 2 setting is measured on PM-Videos by a reproduced method
     assert all(set(a.methods) & set(runs["pm_videos", 1].methods) for a in ABLATIONS)
+
+
+def _readme_method_lists() -> dict[str, tuple[str, ...]]:
+    """The method lists of README "Results": the PM-Videos list, CORE and S4."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    pm = re.search(r"--out \$R/pm_videos --methods \\\n(.*?)\nCORE=", text, re.S)
+    assert pm, "README Results lost its PM-Videos evaluate command"
+    lists = {"pm_videos": re.sub(r"\\\n\s*", "", pm.group(1)).strip().split(",")}
+    for name in ("CORE", "S4"):
+        found = re.search(rf"^{name}=(\S+)$", text, re.M)
+        assert found, f"README Results lost {name}="
+        lists[name] = found.group(1).split(",")
+    return {k: tuple(v) for k, v in lists.items()}
+
+
+def test_the_job_runs_the_method_lists_readme_results_shows() -> None:
+    lists = _readme_method_lists()
+    runs = {(r.dataset, r.frame_stride): r.methods for r in evaluation_runs()}
+    assert runs["pm_videos", 1] == lists["pm_videos"]
+    for ds in DATASETS:
+        if ds != "pm_videos":
+            assert runs[ds, 1] == lists["CORE"]
+        assert runs[ds, STRIDE4] == lists["S4"]
+
+
+def test_reproduce_evaluates_each_run_and_writes_stride4_first(tmp_path, monkeypatch) -> None:
+    """The job's order and what each evaluation is given, with the stages' work stubbed."""
+    import ppfbench.reproduce as job
+
+    calls = []
+    monkeypatch.setattr(job, "generate", lambda *a, **k: None)
+    monkeypatch.setattr(job, "open_store", lambda path: path)
+    monkeypatch.setattr(job, "summarise", lambda store: "")
+    monkeypatch.setattr(job, "_ensure_checkpoints", lambda *a: None)
+    monkeypatch.setattr(job, "evaluate", lambda cfg, out, **k: calls.append(("eval", cfg, out)))
+    monkeypatch.setattr(
+        job, "write_leaderboards", lambda dirs, out: calls.append(("boards", dirs, out)) or []
+    )
+    monkeypatch.setattr(job, "record_worst_of_each", lambda results, *a: [])
+    monkeypatch.setattr(job, "link_recordings", lambda boards, rec: boards / "index.md")
+    job.reproduce("quick", tmp_path, tmp_path / "boards", None, 1, lambda d: None, echo=str,
+                  retrain=True)  # fmt: skip
+    evals = [c for c in calls if c[0] == "eval"]
+    assert [(c[1].frame_stride, c[2].name) for c in evals] == [
+        (r.frame_stride, r.folder) for r in evaluation_runs()
+    ]
+    for _, cfg, _ in evals:  # --retrain: every PPF-Tracker row reads the trained folder
+        ppf = {m for m in cfg.methods if m.startswith("ppf-tracker")}
+        assert set(cfg.method_options) == ppf
+    boards = [c for c in calls if c[0] == "boards"]
+    assert [c[2] for c in boards] == [tmp_path / "boards" / "stride4", tmp_path / "boards"]
+    assert [d.name for d in boards[0][1]] == [f"{ds}_stride4" for ds in DATASETS]
+    assert [d.name for d in boards[1][1]] == list(DATASETS)
