@@ -98,6 +98,12 @@ class TrackerConfig:
             refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
             is followed instead of left behind (README "PPF-Tracker" has the validation
             figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
+        reanchor_frames: after this many tracked frames, each part's frame is moved to the
+            median of its centre votes over those frames, expressed in the part's own frame
+            (0: never). A part model built from observations carries the initial pose's
+            translation error for the whole video (the geometry fits best where the model was
+            built); the category-level centre votes do not. The model, the joint points and
+            every pose of the part move with the frame, so the geometry fits as before.
         vote, refine, keyframes, relocalise: the sub-configurations (``relocalise.py``: a
             child part is searched along its whole joint against the depth image).
         threads: torch threads (1: the harness runs one tracker per worker process).
@@ -120,6 +126,7 @@ class TrackerConfig:
     segment_max_m: float = 0.05
     extent_momentum: float = 0.9
     velocity: float = 0.5
+    reanchor_frames: int = 0
     vote: VoteConfig = field(default_factory=VoteConfig)
     refine: RefineConfig = field(default_factory=RefineConfig)
     keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
@@ -149,8 +156,15 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   support plane made it 9.0.
     #   Predicting the child parts (``velocity`` 0.5) tied there (6.23 -> 6.58 degrees at
     #   stride 1, 8.16 -> 7.86 at stride 4), so ReArt-Videos keeps the last estimate.
+    #   Re-anchoring the part frames to the centre votes after 10 frames (``reanchor_frames``)
+    #   took the mean translation over categories from 2.56 to 1.76 cm (5 frames: 1.82, 20:
+    #   1.72) with rotation 6.23 -> 6.24 degrees (6.30, 6.43) and no video lost more. On
+    #   PM-Videos' 52 validation videos (10 frames) translation fell for laptops, eyeglasses
+    #   and scissors but rose for drawers, and the lost share of eyeglasses and scissors videos
+    #   doubled and tripled; on the robot's 10 the mean over links rose from 14.5 to 16.0
+    #   degrees; both keep it off.
     "reart_videos": {
-        "tracker": {"velocity": 0.0},
+        "tracker": {"velocity": 0.0, "reanchor_frames": 10},
         "refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None},
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
@@ -251,6 +265,7 @@ class PPFTracker:
             for j in self._search_joints
         }
         self.relocalise_log: list[tuple[int, int]] = []  # (frame, part) of every re-localisation
+        self._vote_offsets: list[list[np.ndarray]] = [[] for _ in range(self._n_parts)]
         self._time = timestamp
         points = self._without_support(points)
         cloud, _, mask = self._encode(points)
@@ -384,8 +399,54 @@ class PPFTracker:
         if searched and depth is not None and object_mask is not None:
             with clock("relocalise"):
                 self._relocalise(depth, object_mask)
+        reanchored = self.cfg.reanchor_frames > 0 and not self._fixed_models
+        if reanchored and self._frame <= self.cfg.reanchor_frames:
+            self._reanchor(votes, voted=np.unique(pairs.part))
         self._update_keyframes(observed)
         return self._poses.copy(), self._extents.copy()
+
+    def _reanchor(self, votes: np.ndarray, voted: np.ndarray) -> None:
+        """Collect each voted part's centre vote in its own (refined) frame; at frame
+        ``reanchor_frames`` move every part with votes in at least half of those frames to
+        the median of them (``TrackerConfig.reanchor_frames``)."""
+        for k in voted:
+            self._vote_offsets[k].append(apply(invert(self._poses[k]), votes[k, :3, 3]))
+        if self._frame < self.cfg.reanchor_frames:
+            return
+        for k in range(self._n_parts):
+            if 2 * len(self._vote_offsets[k]) >= self.cfg.reanchor_frames:
+                self._shift_frame(k, np.median(np.stack(self._vote_offsets[k]), axis=0))
+
+    def _shift_frame(self, k: int, offset: np.ndarray) -> None:
+        """Move part k's frame origin to ``offset`` (3,), given in its current frame: every
+        pose of the part, its models and its joint points follow, so nothing it fits changes
+        but where its origin is."""
+        shift = np.eye(4)
+        shift[:3, 3] = offset
+        for poses in (self._poses, self._keyframes, self._before):
+            if poses is not None:
+                poses[k] = poses[k] @ shift
+        self._models[k] = PartModel.from_points(self._models[k].points - offset)
+        self._thin_model(k)
+        self._constraints = [
+            dataclasses.replace(
+                c,
+                parent_points=c.parent_points - offset if c.joint.parent == k else c.parent_points,
+                child_points=c.child_points - offset if c.joint.child == k else c.child_points,
+            )
+            for c in self._constraints
+        ]
+        for child, rest in self._rest.items():  # parent_from_child at frame 0
+            parent = next(j.parent for j in self._search_joints if j.child == child)
+            if parent == k:
+                rest = invert(shift) @ rest
+            if child == k:
+                rest = rest @ shift
+            self._rest[child] = rest
+        self._search_joints = [
+            dataclasses.replace(j, axis_point=j.axis_point - offset) if j.parent == k else j
+            for j in self._search_joints
+        ]
 
     def _relocalise(self, depth: np.ndarray, mask: np.ndarray) -> None:
         """Search every child part along its joint, parents first (``relocalise.py``); a part

@@ -164,3 +164,89 @@ def test_the_joint_search_runs_inside_the_tracker(tiny_store, checkpoints) -> No
         assert result.failure is None, result.failure
         assert len(tracker.stage_frames) == meta.n_frames - 1
         assert all(frame["relocalise"] > 0 for frame in tracker.stage_frames)
+
+
+def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, checkpoints):
+    """Re-anchoring (``TrackerConfig.reanchor_frames``) moves a part's frame origin; its model,
+    its joint points and its poses move with it, so the model's fit to any cloud and every
+    joint's disagreement at any poses are what they were, and the origin is where it was sent."""
+    from geometry.rigid import apply
+    from harness.episode import initial_state
+    from ppf_tracker.kinematics import Joint, constraint_residuals
+    from ppf_tracker.refine import geometric_residuals
+    from ppf_tracker.tracker import PPFTracker
+
+    store = open_store(tiny_store)
+    meta = next(m for m in store.videos("test") if m.category == "drawer")
+    init = initial_state(store, meta.video_id)
+    joints = [
+        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
+        for i, j in enumerate(meta.joints)
+    ]
+    tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "drawer.pt"))
+    cloud = store.read(meta.video_id, "obs/points", [3])[0].astype(np.float64)
+    tracker.reset(
+        store.read(meta.video_id, "obs/points", [0])[0],
+        meta.parts,
+        init.poses,
+        init.extents,
+        joints,
+    )
+    rng = np.random.default_rng(0)
+    nudge = np.tile(np.eye(4), (len(init.poses), 1, 1))  # poses away from the initial ones
+    nudge[:, :3, 3] = rng.normal(0, 0.01, (len(init.poses), 3))
+
+    def fits() -> tuple[list[np.ndarray], list[np.ndarray]]:
+        poses = nudge @ tracker._poses
+        geometry = [
+            geometric_residuals(poses[k], tracker._models[k], cloud, 0.05)[0]
+            for k in range(len(poses))
+        ]
+        return geometry, [constraint_residuals(c, poses) for c in tracker._constraints]
+
+    before = fits()
+    assert any(len(r) and np.abs(r).max() > 1e-3 for r in before[0])
+    assert any(np.abs(r).max() > 1e-4 for r in before[1])  # the test can see a change
+    offsets = {0: np.array([0.03, -0.02, 0.01]), 1: np.array([-0.01, 0.04, 0.02])}  # parent, child
+    for k, offset in offsets.items():
+        target = apply(tracker._poses[k], offset)
+        tracker._shift_frame(k, offset)
+        np.testing.assert_allclose(tracker._poses[k][:3, 3], target, atol=1e-12)
+    after = fits()
+    for a, b in zip(before[0] + before[1], after[0] + after[1], strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+
+
+def test_part_frames_move_once_to_the_median_of_their_centre_votes(tiny_store, checkpoints):
+    """With ``reanchor_frames`` N, every part voted in at least half of the first N tracked
+    frames has its frame moved once, at frame N, to the median of its centre votes (each in
+    the part's refined frame of its frame); no move before or after."""
+    import dataclasses
+
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.tracker import PPFTracker
+
+    moves = []
+    real = PPFTracker._shift_frame
+
+    def spy(self, k, offset):
+        expected = np.median(np.stack(self._vote_offsets[k]), axis=0)
+        moves.append((self._frame, k, len(self._vote_offsets[k]), offset, expected))
+        real(self, k, offset)
+
+    store = open_store(tiny_store)
+    meta = store.videos("test")[0]
+    tracker = PpfTracker(checkpoints=str(checkpoints))
+    tracker.config = dataclasses.replace(tracker.config, reanchor_frames=3)
+    PPFTracker._shift_frame = spy
+    try:
+        assert run_episode(tracker, store, meta.video_id).failure is None
+    finally:
+        PPFTracker._shift_frame = real
+    assert moves and {frame for frame, *_ in moves} == {3}
+    assert len({k for _, k, *_ in moves}) == len(moves)  # each part once
+    for _, _, n_votes, offset, expected in moves:
+        assert n_votes >= 2
+        np.testing.assert_array_equal(offset, expected)
+        assert np.linalg.norm(offset) > 0
