@@ -157,12 +157,12 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   Predicting the child parts (``velocity`` 0.5) tied there (6.23 -> 6.58 degrees at
     #   stride 1, 8.16 -> 7.86 at stride 4), so ReArt-Videos keeps the last estimate.
     #   Re-anchoring the part frames to the centre votes after 10 frames (``reanchor_frames``)
-    #   took the mean translation over categories from 2.56 to 1.76 cm (5 frames: 1.82, 20:
-    #   1.72) with rotation 6.23 -> 6.24 degrees (6.30, 6.43) and no video lost more. On
+    #   took the mean translation over categories from 2.55 to 1.75 cm (5 frames: 1.81, 20:
+    #   1.71) with rotation 6.23 -> 6.24 degrees (6.30, 6.43) and no video lost more. On
     #   PM-Videos' 52 validation videos (10 frames) translation fell for laptops, eyeglasses
-    #   and scissors but rose for drawers, and the lost share of eyeglasses and scissors videos
-    #   doubled and tripled; on the robot's 10 the mean over links rose from 14.5 to 16.0
-    #   degrees; both keep it off.
+    #   and scissors but rose for drawers, and eyeglasses and scissors each lost a part in 2
+    #   of 12 videos instead of 1; on the robot's 10 the mean over links rose from 14.5 to
+    #   16.0 degrees; both keep it off.
     "reart_videos": {
         "tracker": {"velocity": 0.0, "reanchor_frames": 10},
         "refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None},
