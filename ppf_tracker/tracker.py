@@ -38,7 +38,7 @@ from scipy.spatial import cKDTree
 from geometry.boxes import box_distance
 from geometry.camera import Intrinsics
 from geometry.joints import part_joint_groups
-from geometry.rigid import apply, invert
+from geometry.rigid import apply, invert, make_pose
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
@@ -421,8 +421,7 @@ class PPFTracker:
         """Move part k's frame origin to ``offset`` (3,), given in its current frame: every
         pose of the part, its models and its joint points follow, so nothing it fits changes
         but where its origin is."""
-        shift = np.eye(4)
-        shift[:3, 3] = offset
+        shift = make_pose(translation=offset)
         for poses in (self._poses, self._keyframes, self._before):
             if poses is not None:
                 poses[k] = poses[k] @ shift
@@ -436,13 +435,11 @@ class PPFTracker:
             )
             for c in self._constraints
         ]
-        for child, rest in self._rest.items():  # parent_from_child at frame 0
-            parent = next(j.parent for j in self._search_joints if j.child == child)
-            if parent == k:
-                rest = invert(shift) @ rest
-            if child == k:
-                rest = rest @ shift
-            self._rest[child] = rest
+        for j in self._search_joints:  # their parent_from_child at frame 0
+            if j.parent == k:
+                self._rest[j.child] = invert(shift) @ self._rest[j.child]
+            if j.child == k:
+                self._rest[j.child] = self._rest[j.child] @ shift
         self._search_joints = [
             dataclasses.replace(j, axis_point=j.axis_point - offset) if j.parent == k else j
             for j in self._search_joints

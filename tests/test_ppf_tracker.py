@@ -166,24 +166,27 @@ def test_the_joint_search_runs_inside_the_tracker(tiny_store, checkpoints) -> No
         assert all(frame["relocalise"] > 0 for frame in tracker.stage_frames)
 
 
-def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, checkpoints):
+@pytest.mark.parametrize("category", ["drawer", "laptop"])  # a prismatic and a revolute joint
+def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, checkpoints, category):
     """Re-anchoring (``TrackerConfig.reanchor_frames``) moves a part's frame origin; its model,
-    its joint points and its poses move with it, so the model's fit to any cloud and every
-    joint's disagreement at any poses are what they were, and the origin is where it was sent."""
-    from geometry.rigid import apply
+    its joint points and its poses move with it, so the model's fit to any cloud, every joint's
+    disagreement and the joint search's placements at any poses are what they were, and the
+    origin is where it was sent."""
+    from geometry.rigid import apply, make_pose
     from harness.episode import initial_state
     from ppf_tracker.kinematics import Joint, constraint_residuals
     from ppf_tracker.refine import geometric_residuals
+    from ppf_tracker.relocalise import RelocaliseConfig, joint_placements
     from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
-    meta = next(m for m in store.videos("test") if m.category == "drawer")
+    meta = next(m for m in store.videos("test") if m.category == category)
     init = initial_state(store, meta.video_id)
     joints = [
         Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
         for i, j in enumerate(meta.joints)
     ]
-    tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "drawer.pt"))
+    tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / f"{category}.pt"))
     cloud = store.read(meta.video_id, "obs/points", [3])[0].astype(np.float64)
     tracker.reset(
         store.read(meta.video_id, "obs/points", [0])[0],
@@ -192,6 +195,7 @@ def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, che
         init.extents,
         joints,
     )
+    moved: dict[int, np.ndarray] = {}  # the offsets applied so far, per part
     rng = np.random.default_rng(0)
     nudge = np.tile(np.eye(4), (len(init.poses), 1, 1))  # poses away from the initial ones
     nudge[:, :3, 3] = rng.normal(0, 0.01, (len(init.poses), 3))
@@ -202,7 +206,20 @@ def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, che
             geometric_residuals(poses[k], tracker._models[k], cloud, 0.05)[0]
             for k in range(len(poses))
         ]
-        return geometry, [constraint_residuals(c, poses) for c in tracker._constraints]
+        joints = [  # the joint search's placements, in the camera frame
+            joint_placements(
+                poses[j.parent],
+                poses[j.child],
+                j.type,
+                j.axis_direction,
+                j.axis_point,
+                tracker._rest[j.child],
+                RelocaliseConfig(),
+            )
+            @ make_pose(translation=-moved.get(j.child, np.zeros(3)))  # the child's origin
+            for j in tracker._search_joints
+        ]
+        return geometry, [constraint_residuals(c, poses) for c in tracker._constraints] + joints
 
     before = fits()
     assert any(len(r) and np.abs(r).max() > 1e-3 for r in before[0])
@@ -211,6 +228,7 @@ def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, che
     for k, offset in offsets.items():
         target = apply(tracker._poses[k], offset)
         tracker._shift_frame(k, offset)
+        moved[k] = offset
         np.testing.assert_allclose(tracker._poses[k][:3, 3], target, atol=1e-12)
     after = fits()
     for a, b in zip(before[0] + before[1], after[0] + after[1], strict=True):
