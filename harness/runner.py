@@ -35,6 +35,7 @@ from harness.summary import summarise
 from harness.tracker_process import (
     TrackerFailed,
     TrackerProcess,
+    outermost,
     release,
     sandbox_available,
     tracker_for,
@@ -97,6 +98,9 @@ class EvalJob:
     """Another environment's interpreter (an external method), else this one."""
     remote_method: str | None = None
     """The method's name in that environment."""
+    hidden: tuple[str, ...] = ()
+    """More local paths the sandbox covers besides the store and the results folder (see
+    :func:`evaluate`)."""
 
 
 def _video_paths(out: Location, method: str, video_id: str) -> dict[str, Location]:
@@ -124,7 +128,8 @@ def run_eval_job(job: EvalJob) -> dict:
     """
     store = open_store(job.store, check_videos=False)
     paths = _video_paths(Location.of(job.out), job.method, job.video_id)
-    hide = tuple(str(Location.of(p).path) for p in (job.store, job.out) if Location.of(p).is_local)
+    local = [Location.of(p) for p in (job.store, job.out, *job.hidden)]
+    hide = outermost(str(p.path) for p in local if p.is_local)
     try:
         tracker = tracker_for(
             job.remote_method or job.method, job.options, job.sandbox, hide, job.python
@@ -260,6 +265,7 @@ def evaluate(
     workers: int = 1,
     command: str | None = None,
     sandbox: bool | None = None,
+    hidden: tuple[str, ...] = (),
 ) -> pd.DataFrame:
     """Run (or finish) an evaluation; returns the summary table.
 
@@ -273,6 +279,11 @@ def evaluate(
         command: the command line that asked for the run, recorded in run.json.
         sandbox: run every tracker's process in namespaces of its own (``None``: where this
             machine allows it; ``True`` where it does not is an error).
+        hidden: more absolute local paths the sandbox covers (other stores, other results
+            folders). A worker keeps one tracker process per method for every job with the same
+            covered paths, so runs that name one set between them (``reproduce``: all its stores
+            and its results folders) start each method's process once per worker, not once
+            per run.
 
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
@@ -290,13 +301,15 @@ def evaluate(
     try:
         with exclusive(out, "evaluation"):
             return _evaluate_locked(
-                cfg, out, videos, overwrite, executor, progress, workers, command, sandbox
+                cfg, out, videos, overwrite, executor, progress, workers, command, sandbox, hidden
             )
     except LockedError as exc:
         raise EvaluationError(str(exc)) from None
 
 
-def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, command, sandbox):
+def _evaluate_locked(
+    cfg, out, videos, overwrite, executor, progress, workers, command, sandbox, hidden
+):
     prepare_out(out, cfg, overwrite)
     jobs = [
         # absolute paths: workers (a Ray cluster's) may run in another directory
@@ -310,6 +323,7 @@ def _evaluate_locked(cfg, out, videos, overwrite, executor, progress, workers, c
             sandbox,
             cfg.external.get(method, {}).get("python"),
             cfg.external.get(method, {}).get("method"),
+            tuple(hidden),
         )
         for method in cfg.methods
         for vid in videos

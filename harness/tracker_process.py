@@ -20,6 +20,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -130,6 +132,7 @@ class TrackerProcess:
             preexec_fn=die_with_parent,  # runs in the child between fork and exec
         )
         self.broken = False
+        self._asked = False
 
     def make(self, method: str, options: dict[str, Any] | None = None) -> TrackerProcess:
         """Make a fresh tracker of ``method`` in the process (the previous one is dropped).
@@ -217,13 +220,22 @@ class TrackerProcess:
             raise TrackerFailed("the tracker's process sent an estimate without poses or extents")
         return PartEstimates(out["poses"], out["extents"], out.get("joint_states"))
 
-    def close(self) -> None:
-        """End the process (politely, then for good) and remove its scratch folder."""
-        if self._proc.poll() is None:
+    def ask_to_close(self) -> None:
+        """Tell the process to end, without waiting for it (:meth:`close` then waits)."""
+        if self._proc.poll() is None and not self._asked:
             try:
                 send(self._proc.stdin, "close")
+                self._asked = True
+            except (OSError, ValueError):
+                self._proc.kill()
+
+    def close(self) -> None:
+        """End the process (politely, then for good) and remove its scratch folder."""
+        self.ask_to_close()
+        if self._proc.poll() is None:
+            try:
                 self._proc.wait(timeout=5)
-            except (OSError, ValueError, subprocess.TimeoutExpired):
+            except subprocess.TimeoutExpired:
                 self._proc.kill()
                 self._proc.wait()
         shutil.rmtree(self._scratch, ignore_errors=True)
@@ -233,6 +245,13 @@ class TrackerProcess:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def outermost(paths: Iterable[str]) -> tuple[str, ...]:
+    """The absolute paths a sandbox covers, sorted, without any that lies inside another (it is
+    covered with it): the same set however the runs that share it name their parts."""
+    unique = sorted(set(paths))
+    return tuple(p for p in unique if not any(p != q and Path(p).is_relative_to(q) for q in unique))
 
 
 _IDLE: dict[tuple, TrackerProcess] = {}
@@ -279,6 +298,10 @@ def release(
 
 @atexit.register
 def close_idle() -> None:
-    """End every idle tracker process of this process."""
-    while _IDLE:
-        _IDLE.popitem()[1].close()
+    """End every idle tracker process of this process (all told first: they end together)."""
+    idle = list(_IDLE.values())
+    _IDLE.clear()
+    for proc in idle:
+        proc.ask_to_close()
+    for proc in idle:
+        proc.close()

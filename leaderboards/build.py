@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -212,7 +213,10 @@ def link_recordings(out: Path, recordings: Sequence[Path]) -> Path:
 
 
 def write_leaderboards(
-    results_dirs: list[Path], out: Path, recordings: Sequence[Path] = ()
+    results_dirs: list[Path],
+    out: Path,
+    recordings: Sequence[Path] = (),
+    executor: Executor | None = None,
 ) -> list[Path]:
     """Write every table and plot of the given results folders under ``out``.
 
@@ -221,6 +225,7 @@ def write_leaderboards(
             may come from one folder only.
         out: the leaderboard folder (made if missing; files in it are replaced).
         recordings: ``.rrd`` files to link from the index (see :func:`link_recordings`).
+        executor: draws the plots (``None``: in this process).
 
     Returns:
         The written files: tables (.md, .csv, .html each), plots, then index.md.
@@ -241,7 +246,7 @@ def write_leaderboards(
         written += write_table(table, shown, out)
     (out / MEANS).write_text(means_markdown(summary, load_reported()), encoding="utf-8")
     written.append(out / MEANS)
-    plots = write_plots(per_frame, out / "plots")
+    plots = write_plots(per_frame, out / "plots", executor)
     index = out / INDEX
     index.write_text(index_markdown(tables, plots, shown, out, recordings), encoding="utf-8")
     return written + plots + [index]

@@ -14,12 +14,14 @@ and saving (never clipped) is :mod:`leaderboards.plot_layout`. PNGs at 100 dpi.
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from infra.jobs import run_jobs
 from leaderboards.plot_layout import (
     figure_legend,
     hide_unused,
@@ -287,20 +289,29 @@ PLOTS = {
 """File stem -> plot function."""
 
 
-def write_plots(per_frame: pd.DataFrame, out: Path) -> list[Path]:
+def _write_plot(job: tuple[str, pd.DataFrame, Path]) -> Path:
+    """One plot of :data:`PLOTS`: (kind, its dataset's rows, the PNG's path) -> the path."""
+    kind, rows, path = job
+    return PLOTS[kind](rows, path)
+
+
+def write_plots(per_frame: pd.DataFrame, out: Path, executor: Executor | None = None) -> list[Path]:
     """Every plot for every dataset of ``per_frame``: ``out/<kind>_<dataset>.png``.
 
     Args:
         per_frame: per_frame.parquet rows (any datasets; an empty frame writes nothing).
         out: the plot folder.
+        executor: draws the plots (one job each; ``None``: here, one after another).
 
     Returns:
         The written paths, dataset by dataset.
     """
     if per_frame is None or not len(per_frame):
         return []
-    paths = []
-    for dataset, rows in per_frame.groupby("dataset", sort=False):
-        for kind, plot in PLOTS.items():
-            paths.append(plot(rows, Path(out) / f"{kind}_{dataset}.png"))
-    return paths
+    jobs = [
+        (kind, rows, Path(out) / f"{kind}_{dataset}.png")
+        for dataset, rows in per_frame.groupby("dataset", sort=False)
+        for kind in PLOTS
+    ]
+    run_jobs(_write_plot, jobs, executor)
+    return [path for _, _, path in jobs]

@@ -132,6 +132,9 @@ def reproduce(
     _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
 
     options = {} if folder == CHECKPOINT_DIR else option_for(METHODS, "checkpoints", str(folder))
+    # Every run hides all the stores and results folders from the trackers, so that a worker
+    # keeps one process per method for all of them (harness.runner.evaluate's ``hidden``).
+    hidden = (*(str(s.resolve()) for s in stores.values()), str((root / "results").absolute()))
     for run in runs:
         stride = f" (frame stride {run.frame_stride})" if run.frame_stride > 1 else ""
         target = root / "results" / run.folder
@@ -149,13 +152,16 @@ def reproduce(
             executor=executor,
             progress=progress(f"evaluate {run.folder}"),
             workers=workers,
+            hidden=hidden,
         )
     results = {r.dataset: root / "results" / r.folder for r in runs if r.frame_stride == 1}
     strided = [root / "results" / r.folder for r in runs if r.frame_stride > 1]
     stage(4, f"leaderboards -> {boards} (stride {STRIDE4}: {boards / 'stride4'})")
-    for path in write_leaderboards(strided, boards / "stride4"):  # first: the index links it
+    for path in write_leaderboards(
+        strided, boards / "stride4", executor=executor
+    ):  # first: the index links it
         echo(f"  {path}")
-    for path in write_leaderboards(list(results.values()), boards):
+    for path in write_leaderboards(list(results.values()), boards, executor=executor):
         echo(f"  {path}")
     recordings = root / "recordings"
     inspected = inspected_methods()

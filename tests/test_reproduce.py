@@ -3,6 +3,8 @@ both profiles, so nothing is trained unless asked) and its evaluations (README "
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from datasets.config import profile_config
 from ppf_tracker.checkpoint import CHECKPOINT_DIR, load_checkpoint
 from ppfbench.reproduce import DATASETS, METHODS, STRIDE4, checkpoint_folder, evaluation_runs
@@ -87,9 +89,11 @@ def test_reproduce_evaluates_each_run_and_writes_stride4_first(tmp_path, monkeyp
     monkeypatch.setattr(job, "open_store", lambda path: path)
     monkeypatch.setattr(job, "summarise", lambda store: "")
     monkeypatch.setattr(job, "_ensure_checkpoints", lambda *a: None)
-    monkeypatch.setattr(job, "evaluate", lambda cfg, out, **k: calls.append(("eval", cfg, out)))
     monkeypatch.setattr(
-        job, "write_leaderboards", lambda dirs, out: calls.append(("boards", dirs, out)) or []
+        job, "evaluate", lambda cfg, out, **k: calls.append(("eval", cfg, out, k["hidden"]))
+    )
+    monkeypatch.setattr(
+        job, "write_leaderboards", lambda dirs, out, **k: calls.append(("boards", dirs, out)) or []
     )
     monkeypatch.setattr(job, "record_worst_of_each", lambda results, *a: [])
     monkeypatch.setattr(job, "link_recordings", lambda boards, rec: boards / "index.md")
@@ -99,9 +103,17 @@ def test_reproduce_evaluates_each_run_and_writes_stride4_first(tmp_path, monkeyp
     assert [(c[1].frame_stride, c[2].name) for c in evals] == [
         (r.frame_stride, r.folder) for r in evaluation_runs()
     ]
-    for _, cfg, _ in evals:  # --retrain: every PPF-Tracker row reads the trained folder
+    for _, cfg, _, _ in evals:  # --retrain: every PPF-Tracker row reads the trained folder
         ppf = {m for m in cfg.methods if m.startswith("ppf-tracker")}
         assert set(cfg.method_options) == ppf
+    # every run hides the same paths (so the workers keep their tracker processes): all stores
+    # and the results folders, never the checkpoints trained into the profile's folder
+    hidden = {c[3] for c in evals}
+    assert len(hidden) == 1
+    (paths,) = hidden
+    for _, cfg, out, _ in evals:
+        assert cfg.store in paths and out.absolute().parent == Path(paths[-1])
+    assert not any(Path(p).is_relative_to(tmp_path / "quick" / "checkpoints") for p in paths)
     boards = [c for c in calls if c[0] == "boards"]
     assert [c[2] for c in boards] == [tmp_path / "boards" / "stride4", tmp_path / "boards"]
     assert [d.name for d in boards[0][1]] == [f"{ds}_stride4" for ds in DATASETS]

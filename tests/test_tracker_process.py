@@ -81,6 +81,52 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
     (tiny_store.parent / "written-by-a-tracker").unlink()
 
 
+def _in_process(store, out, methods, **kwargs) -> pd.DataFrame:
+    from harness.runner import EvalConfig, evaluate
+
+    evaluate(EvalConfig(store=str(store), methods=methods), out, **kwargs)
+    return pd.read_csv(out / "summary.csv").groupby("method")["rot_err_deg"].max()
+
+
+@pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
+def test_the_sandbox_also_covers_the_other_paths_a_run_names(tiny_store, plugins, tmp_path):
+    # reproduce names its other stores: a copy of the store among them is covered too
+    import shutil
+
+    from tests.plugin_trackers import HINT
+
+    copy = tmp_path / "copy" / "tiny.zarr"
+    shutil.copytree(tiny_store, copy)
+    Path(HINT).write_text(str(copy))
+    methods = ("test-hold", "test-hinted-reader")
+    named = _in_process(tiny_store, tmp_path / "a", methods, sandbox=True, hidden=(str(copy),))
+    assert named["test-hold"] > 0
+    assert named["test-hinted-reader"] == pytest.approx(named["test-hold"], abs=1e-9)
+    assert not (copy.parent / "written-by-a-tracker").exists()
+    unnamed = _in_process(tiny_store, tmp_path / "b", methods, sandbox=True)  # the control
+    assert unnamed["test-hinted-reader"] < 1e-6 < unnamed["test-hold"]
+
+
+def test_runs_that_hide_the_same_paths_share_a_tracker_process(tiny_store, plugins, tmp_path):
+    from harness import tracker_process
+
+    def hold_pids() -> set[int]:
+        idle = tracker_process._IDLE.values()
+        return {p._proc.pid for p in idle if p.method == "test-hold" and p.alive}
+
+    before = hold_pids()
+    (tmp_path / "results").mkdir()
+    hidden = (str(tiny_store), str(tmp_path / "results"))
+    for name in ("stride1", "stride4"):
+        out = tmp_path / "results" / name
+        _in_process(tiny_store, out, ("test-hold",), sandbox=False, hidden=hidden)
+        if name == "stride1":
+            first = hold_pids() - before
+    assert len(first) == 1 and hold_pids() - before == first
+    _in_process(tiny_store, tmp_path / "elsewhere", ("test-hold",), sandbox=False)
+    assert len(hold_pids() - before) == 2  # another set of paths: a process of its own
+
+
 def test_the_wire_carries_data_never_code():
     import io
 
@@ -180,3 +226,11 @@ def test_a_changed_store_is_refused_by_validate_and_evaluate(tiny_store, tmp_pat
     chunk.write_bytes(chunk.read_bytes()[:10])
     bad = runner.invoke(app, ["validate", str(store)])
     assert bad.exit_code == 2 and "gt/part_labels cannot be read" in bad.output
+
+
+def test_outermost_keeps_the_paths_no_other_covers():
+    from harness.tracker_process import outermost
+
+    named = ["/d/results/pm", "/d/pm.zarr", "/d/results", "/d/pm.zarr", "/d/results2"]
+    assert outermost(named) == ("/d/pm.zarr", "/d/results", "/d/results2")
+    assert outermost(["/d/results", "/d/pm.zarr"]) == outermost(named[:3])

@@ -130,7 +130,12 @@ def serve(inp: BinaryIO, out: BinaryIO) -> None:
 
 
 def main() -> None:
-    """Keep the protocol's pipes private: a tracker's prints go to stderr, stdin reads nothing."""
+    """Keep the protocol's pipes private: a tracker's prints go to stderr, stdin reads nothing.
+
+    When the harness closes the process, it ends at once (``os._exit`` after flushing stderr),
+    without the interpreter's teardown: that took 0.6 s of CPU per process with torch and
+    open3d loaded, and a run ends a dozen processes per worker. A tracker's ``atexit``
+    handlers do not run (docs/PROTOCOL.md "Process model")."""
     inp = os.fdopen(os.dup(0), "rb")
     out = os.fdopen(os.dup(1), "wb")
     devnull = os.open(os.devnull, os.O_RDONLY)
@@ -138,6 +143,8 @@ def main() -> None:
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     serve(inp, out)
+    sys.stderr.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
