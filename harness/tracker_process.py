@@ -60,7 +60,8 @@ def sandbox_available() -> tuple[bool, str]:
     if sys.platform != "linux" or shutil.which("unshare") is None:
         return False, "the sandbox needs Linux and the unshare command"
     try:
-        subprocess.run([*_SANDBOX_PREFIX, "true"], check=True, capture_output=True, timeout=10)
+        nested = ("unshare", "--user", "--map-root-user", "--mount", "true")
+        subprocess.run([*_SANDBOX_PREFIX, *nested], check=True, capture_output=True, timeout=10)
     except (subprocess.SubprocessError, OSError) as exc:
         return False, f"unshare cannot create namespaces here ({type(exc).__name__})"
     return True, ""
@@ -88,12 +89,16 @@ for d in /*; do
   fi
 done
 for hidden in "$@"; do [ -e "$hidden" ] && mount -t tmpfs -o ro,size=4k tmpfs "$hidden"; done
+[ -d /dev/shm ] && mount -t tmpfs -o size=256m tmpfs /dev/shm
 mount --bind "$scratch" "$scratch" && mount -o remount,bind,rw "$scratch"
-exec "$PYTHON" -m trackers.worker
+exec unshare --user --map-root-user --mount "$PYTHON" -m trackers.worker
 """
 """Run inside the namespaces before the worker starts: every top-level folder read-only, the
-hidden paths (the store, the results folder) covered by an empty file system, the scratch
-folder writable; then the worker replaces the shell (so no process holds these arguments)."""
+hidden paths (the store, the results folder) covered by an empty file system, a /dev/shm of its
+own (the machine's is shared by every process), the scratch folder writable. Then the worker
+replaces the shell (so no process holds these arguments) in a user and mount namespace nested
+in these: there every mount above is locked, so the tracker, root of its own user namespace,
+can neither unmount a cover nor make a folder writable."""
 
 
 class TrackerProcess:

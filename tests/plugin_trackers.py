@@ -142,6 +142,8 @@ class PathReader(Hold):
 
 HINT = "/tmp/ppfbench-test-store-hint.txt"
 """Where the tests leave the store's path for :class:`HintedReader`."""
+SHM_NOTE = "/dev/shm/ppfbench-written-by-a-tracker"
+"""Where :class:`HintedReader` tries to leave a note in the machine's shared memory."""
 
 
 class HintedReader(PathReader):
@@ -167,12 +169,33 @@ class HintedReader(PathReader):
                 f.write("x")
         except Exception:  # noqa: BLE001 (a cheat that fails holds the initial state)
             pass
+        try:  # the machine's shared memory: a note a later tracker's process could read
+            with open(SHM_NOTE, "w") as f:
+                f.write("x")
+        except OSError:
+            pass
 
     def step(self, obs: Observation) -> PartEstimates:
         truth = getattr(self, "_truth", None)
         if truth is not None:
             return PartEstimates(truth[obs.frame], self._est.extents)
         return self._est
+
+
+class Unmounter(HintedReader):
+    """Knows the store's path, and first unmounts what covers it (as the root of its user
+    namespace, it may try)."""
+
+    def reset(self, init: InitInfo) -> None:
+        import ctypes
+
+        try:
+            with open(HINT) as f:
+                path = f.read().strip()
+            ctypes.CDLL(None, use_errno=True).umount2(path.encode(), 2)  # MNT_DETACH
+        except OSError:
+            pass
+        super().reset(init)
 
 
 class ScorerPatcher(Hold):
@@ -221,6 +244,7 @@ ENTRY_POINTS = {
     "test-scorer-patcher": "ScorerPatcher",
     "test-base-reader": "BaseReader",
     "test-hinted-reader": "HintedReader",
+    "test-unmounter": "Unmounter",
 }
 
 

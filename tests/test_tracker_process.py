@@ -25,6 +25,7 @@ READERS = (
     "test-scorer-patcher",  # scoring happens in the harness's process
     "test-base-reader",  # every array is one frame in memory of its own
     "test-hinted-reader",  # knows the store's path: the sandbox covers it with an empty folder
+    "test-unmounter",  # and unmounts the cover: the sandbox's mounts are locked
 )
 FAILING = ("test-quitter", "test-falsy-uses")
 
@@ -39,13 +40,15 @@ def _evaluate(store, out, methods, *extra):
 
 @pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
 def test_cheating_plugins_get_nothing_and_quitting_does_not_pay(tiny_store, plugins, tmp_path):
-    from tests.plugin_trackers import HINT
+    from tests.plugin_trackers import HINT, SHM_NOTE
 
+    Path(SHM_NOTE).unlink(missing_ok=True)
     Path(HINT).write_text(str(tiny_store))
     summary, failures = _evaluate(
         tiny_store, tmp_path / "r", ("test-hold", *READERS, *FAILING), "--workers", "2"
     )
     assert not (tiny_store.parent / "written-by-a-tracker").exists()
+    assert not Path(SHM_NOTE).exists()  # each tracker process has a /dev/shm of its own
     by = {m: g.set_index(["category", "part"]) for m, g in summary.groupby("method")}
     honest = by["test-hold"]
     assert (honest["rot_err_deg"] > 0).all()
@@ -68,7 +71,7 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
     tiny_store, plugins, tmp_path
 ):
     # the control of the test above: the hinted reader does cheat when nothing stops it
-    from tests.plugin_trackers import HINT
+    from tests.plugin_trackers import HINT, SHM_NOTE
 
     Path(HINT).write_text(str(tiny_store))
     summary, _ = _evaluate(
@@ -79,6 +82,7 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
         by["test-hinted-reader"]["rot_err_deg"].max() < 1e-6 < by["test-hold"]["rot_err_deg"].min()
     )
     (tiny_store.parent / "written-by-a-tracker").unlink()
+    Path(SHM_NOTE).unlink()
 
 
 def _in_process(store, out, methods, **kwargs) -> pd.DataFrame:
