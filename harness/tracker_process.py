@@ -7,7 +7,8 @@ The process gets its command line, a scratch working directory and the environme
 with the process that started it (Linux: a parent-death signal). With ``sandbox`` it also runs
 in its own user, mount, PID, IPC and network namespaces (``unshare``): it cannot see the
 harness's processes (their command lines name the store), read the store or the results folder
-(covered by an empty file system), write anywhere but its scratch folder, nor reach the network.
+(covered by an empty file system, locked: see :data:`_SANDBOX_MOUNTS`), write anywhere but its
+scratch folder and a /dev/shm of its own, nor reach the network.
 """
 
 from __future__ import annotations
