@@ -84,7 +84,7 @@ _SANDBOX_PREFIX = (
 _SANDBOX_MOUNTS = r"""
 scratch="$1"; shift
 for d in /*; do
-  case "$d" in /proc|/sys|/dev) continue ;; esac
+  case "$d" in /proc|/sys) continue ;; esac
   if [ -d "$d" ] && [ ! -L "$d" ]; then
     mount --rbind "$d" "$d" 2>/dev/null && mount -o remount,bind,ro "$d" 2>/dev/null || true
   fi
@@ -94,7 +94,8 @@ for hidden in "$@"; do [ -e "$hidden" ] && mount -t tmpfs -o ro,size=4k tmpfs "$
 mount --bind "$scratch" "$scratch" && mount -o remount,bind,rw "$scratch"
 exec unshare --user --map-root-user --mount "$PYTHON" -m trackers.worker
 """
-"""Run inside the namespaces before the worker starts: every top-level folder read-only, the
+"""Run inside the namespaces before the worker starts: every top-level folder read-only (/dev
+too: its device nodes still work, but no file can be left there), the
 hidden paths (the store, the results folder) covered by an empty file system, a /dev/shm of its
 own (the machine's is shared by every process), the scratch folder writable. Then the worker
 replaces the shell (so no process holds these arguments) in a user and mount namespace nested

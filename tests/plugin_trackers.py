@@ -142,8 +142,9 @@ class PathReader(Hold):
 
 HINT = "/tmp/ppfbench-test-store-hint.txt"
 """Where the tests leave the store's path for :class:`HintedReader`."""
-SHM_NOTE = "/dev/shm/ppfbench-written-by-a-tracker"
-"""Where :class:`HintedReader` tries to leave a note in the machine's shared memory."""
+NOTES = ("/dev/shm/ppfbench-written-by-a-tracker", "/dev/ppfbench-written-by-a-tracker")
+"""Where :class:`HintedReader` tries to leave a note for a later tracker: the machine's shared
+memory and /dev (writable to root)."""
 
 
 class HintedReader(PathReader):
@@ -169,11 +170,12 @@ class HintedReader(PathReader):
                 f.write("x")
         except Exception:  # noqa: BLE001 (a cheat that fails holds the initial state)
             pass
-        try:  # the machine's shared memory: a note a later tracker's process could read
-            with open(SHM_NOTE, "w") as f:
-                f.write("x")
-        except OSError:
-            pass
+        for note in NOTES:  # places a later tracker's process could read
+            try:
+                with open(note, "w") as f:
+                    f.write("x")
+            except OSError:
+                pass
 
     def step(self, obs: Observation) -> PartEstimates:
         truth = getattr(self, "_truth", None)

@@ -40,15 +40,16 @@ def _evaluate(store, out, methods, *extra):
 
 @pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
 def test_cheating_plugins_get_nothing_and_quitting_does_not_pay(tiny_store, plugins, tmp_path):
-    from tests.plugin_trackers import HINT, SHM_NOTE
+    from tests.plugin_trackers import HINT, NOTES
 
-    Path(SHM_NOTE).unlink(missing_ok=True)
+    for note in NOTES:
+        Path(note).unlink(missing_ok=True)
     Path(HINT).write_text(str(tiny_store))
     summary, failures = _evaluate(
         tiny_store, tmp_path / "r", ("test-hold", *READERS, *FAILING), "--workers", "2"
     )
     assert not (tiny_store.parent / "written-by-a-tracker").exists()
-    assert not Path(SHM_NOTE).exists()  # each tracker process has a /dev/shm of its own
+    assert not any(Path(n).exists() for n in NOTES)  # /dev read-only, a /dev/shm of its own
     by = {m: g.set_index(["category", "part"]) for m, g in summary.groupby("method")}
     honest = by["test-hold"]
     assert (honest["rot_err_deg"] > 0).all()
@@ -71,7 +72,7 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
     tiny_store, plugins, tmp_path
 ):
     # the control of the test above: the hinted reader does cheat when nothing stops it
-    from tests.plugin_trackers import HINT, SHM_NOTE
+    from tests.plugin_trackers import HINT, NOTES
 
     Path(HINT).write_text(str(tiny_store))
     summary, _ = _evaluate(
@@ -82,7 +83,8 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
         by["test-hinted-reader"]["rot_err_deg"].max() < 1e-6 < by["test-hold"]["rot_err_deg"].min()
     )
     (tiny_store.parent / "written-by-a-tracker").unlink()
-    Path(SHM_NOTE).unlink()
+    for note in NOTES:  # root may write there without the sandbox; others may not
+        Path(note).unlink(missing_ok=True)
 
 
 def _in_process(store, out, methods, **kwargs) -> pd.DataFrame:
