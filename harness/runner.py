@@ -14,6 +14,7 @@ import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -251,6 +252,18 @@ def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
         write_json(config_file, to_dict(cfg))
 
 
+def results_beside(out: Location) -> tuple[str, ...]:
+    """The other results folders (each with its config.json) in the folder of a local ``out``:
+    the sandbox covers them too, for they hold the privileged rows' estimates (the release
+    row's are the ground truth every 15 frames)."""
+    if not out.is_local:
+        return ()
+    own = Path(out.path)
+    return tuple(
+        str(p) for p in sorted(own.parent.iterdir()) if p != own and (p / "config.json").is_file()
+    )
+
+
 def _finished(out: Location, job: EvalJob) -> bool:
     path = _video_paths(out, job.method, job.video_id)["json"]
     return path.is_file()
@@ -280,10 +293,10 @@ def evaluate(
         sandbox: run every tracker's process in namespaces of its own (``None``: where this
             machine allows it; ``True`` where it does not is an error).
         hidden: more absolute local paths the sandbox covers (other stores, other results
-            folders). A worker keeps one tracker process per method for every job with the same
-            covered paths, so runs that name one set between them (``reproduce``: all its stores
-            and its results folders) start each method's process once per worker, not once
-            per run.
+            folders; the results folders beside ``out`` are always covered). A worker keeps one
+            tracker process per method for every job with the same covered paths, so runs that
+            name one set between them (``reproduce``: all its stores and its results folders)
+            start each method's process once per worker, not once per run.
 
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
@@ -311,6 +324,7 @@ def _evaluate_locked(
     cfg, out, videos, overwrite, executor, progress, workers, command, sandbox, hidden
 ):
     prepare_out(out, cfg, overwrite)
+    beside = results_beside(out)
     jobs = [
         # absolute paths: workers (a Ray cluster's) may run in another directory
         EvalJob(
@@ -323,7 +337,7 @@ def _evaluate_locked(
             sandbox,
             cfg.external.get(method, {}).get("python"),
             cfg.external.get(method, {}).get("method"),
-            tuple(hidden),
+            (*hidden, *beside),
         )
         for method in cfg.methods
         for vid in videos

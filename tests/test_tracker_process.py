@@ -111,6 +111,17 @@ def test_the_sandbox_also_covers_the_other_paths_a_run_names(tiny_store, plugins
     assert not (copy.parent / "written-by-a-tracker").exists()
     unnamed = _in_process(tiny_store, tmp_path / "b", methods, sandbox=True)  # the control
     assert unnamed["test-hinted-reader"] < 1e-6 < unnamed["test-hold"]
+    # a results folder beside the run's own is covered without being named (it holds the
+    # privileged rows' estimates): here one with a copy of the store in it
+    (tmp_path / "results").mkdir()
+    beside = tmp_path / "results" / "other"
+    shutil.copytree(tiny_store, beside / "tiny.zarr")
+    Path(HINT).write_text(str(beside / "tiny.zarr"))
+    got = _in_process(tiny_store, tmp_path / "results" / "mine", methods, sandbox=True)
+    assert got["test-hinted-reader"] < 1e-6  # not yet a results folder: read
+    (beside / "config.json").write_text("{}")
+    got = _in_process(tiny_store, tmp_path / "results" / "mine2", methods, sandbox=True)
+    assert got["test-hinted-reader"] == pytest.approx(got["test-hold"], abs=1e-9)
 
 
 def test_runs_that_hide_the_same_paths_share_a_tracker_process(tiny_store, plugins, tmp_path):
