@@ -778,3 +778,18 @@ def test_the_index_links_the_leaderboards_of_its_subfolders(results_dir, tmp_pat
     text = (out / "index.md").read_text(encoding="utf-8")
     assert "- [stride4](stride4/index.md)" in text
     assert "[plots]" not in text  # a folder without an index is not a leaderboard
+
+
+def test_plots_drawn_by_a_process_pool_are_the_same_files(results_dir, tmp_path):
+    # reproduce hands its executor to the leaderboards: the workers draw the same PNGs
+    from infra.executors import local_executor
+
+    here = [p for p in write_leaderboards([results_dir], tmp_path / "a") if p.suffix == ".png"]
+    pool = local_executor(2)
+    try:
+        pooled = write_leaderboards([results_dir], tmp_path / "b", executor=pool)
+    finally:
+        pool.shutdown()
+    pooled = [p for p in pooled if p.suffix == ".png"]
+    assert here and [p.name for p in here] == [p.name for p in pooled]
+    assert all(a.read_bytes() == b.read_bytes() for a, b in zip(here, pooled, strict=True))
