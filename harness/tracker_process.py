@@ -89,18 +89,23 @@ for d in /*; do
     mount --rbind "$d" "$d" 2>/dev/null && mount -o remount,bind,ro "$d" 2>/dev/null || true
   fi
 done
-for hidden in "$@"; do [ -e "$hidden" ] && mount -t tmpfs -o ro,size=4k tmpfs "$hidden"; done
-[ -d /dev/shm ] && mount -t tmpfs -o size=256m tmpfs /dev/shm
-mount --bind "$scratch" "$scratch" && mount -o remount,bind,rw "$scratch"
+fail() { echo "ppfbench sandbox: cannot $1; the tracker is not started" >&2; exit 97; }
+for hidden in "$@"; do
+  if [ -d "$hidden" ]; then mount -t tmpfs -o ro,size=4k tmpfs "$hidden" || fail "cover $hidden"
+  elif [ -e "$hidden" ]; then mount --bind /dev/null "$hidden" || fail "cover $hidden"; fi
+done
+if [ -d /dev/shm ]; then mount -t tmpfs -o size=256m tmpfs /dev/shm || fail "cover /dev/shm"; fi
+mount --bind "$scratch" "$scratch" && mount -o remount,bind,rw "$scratch" || fail "mount $scratch"
 exec unshare --user --map-root-user --mount "$PYTHON" -m trackers.worker
 """
-"""Run inside the namespaces before the worker starts: every top-level folder read-only (/dev
-too: its device nodes still work, but no file can be left there), the
-hidden paths (the store, the results folder) covered by an empty file system, a /dev/shm of its
-own (the machine's is shared by every process), the scratch folder writable. Then the worker
-replaces the shell (so no process holds these arguments) in a user and mount namespace nested
-in these: there every mount above is locked, so the tracker, root of its own user namespace,
-can neither unmount a cover nor make a folder writable."""
+"""Run inside the namespaces before the worker starts: every top-level folder read-only (/dev too:
+its device nodes still work, but no file can be left there), the hidden paths (the store, the
+results folder) covered by an empty file system (a file by /dev/null), a /dev/shm of its own
+(the machine's is shared by every process), the scratch folder writable. Then the worker
+replaces the shell (so no process holds these arguments) in a user and mount namespace nested in
+these: there every mount above is locked, so the tracker, root of its own user namespace, can
+neither unmount a cover nor make a folder writable. A cover that cannot be mounted stops the
+worker from starting (exit status 97, the reason on stderr): never a run that shows the store."""
 
 
 class TrackerProcess:

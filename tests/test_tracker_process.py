@@ -251,3 +251,26 @@ def test_outermost_keeps_the_paths_no_other_covers():
     named = ["/d/results/pm", "/d/pm.zarr", "/d/results", "/d/pm.zarr", "/d/results2"]
     assert outermost(named) == ("/d/pm.zarr", "/d/results", "/d/results2")
     assert outermost(["/d/results", "/d/pm.zarr"]) == outermost(named[:3])
+
+
+@pytest.mark.skipif(not sandbox_available()[0], reason=sandbox_available()[1] or "sandboxed")
+def test_the_sandbox_covers_a_hidden_file_too(tmp_path):
+    # the sandbox's own script, with a one-line program in place of the worker
+    import os
+
+    from harness.tracker_process import _SANDBOX_MOUNTS, _SANDBOX_PREFIX
+
+    secret, folder, scratch = tmp_path / "truth.json", tmp_path / "store", tmp_path / "scratch"
+    secret.write_text("ground truth")
+    folder.mkdir(), scratch.mkdir()
+    (folder / "poses").write_text("ground truth")
+    probe = (
+        f"print(open({str(secret)!r}).read(), sorted(__import__('os').listdir({str(folder)!r})))"
+    )
+    script = _SANDBOX_MOUNTS.replace("-m trackers.worker", f'-c "{probe}"')
+    argv = [*_SANDBOX_PREFIX, "sh", "-c", script, "sh", str(scratch), str(secret), str(folder)]
+    run = subprocess.run(
+        argv, env={**os.environ, "PYTHON": sys.executable}, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[]"  # the file reads empty, the folder is empty
