@@ -132,9 +132,14 @@ def reproduce(
     _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
 
     options = {} if folder == CHECKPOINT_DIR else option_for(METHODS, "checkpoints", str(folder))
-    # Every run hides all the stores and results folders from the trackers, so that a worker
-    # keeps one process per method for all of them (harness.runner.evaluate's ``hidden``).
-    hidden = (*(str(s.resolve()) for s in stores.values()), str((root / "results").absolute()))
+    # Every run hides all the stores, results folders and recordings (their ground-truth boxes)
+    # from the trackers, so that a worker keeps one process per method for all of them
+    # (harness.runner.evaluate's ``hidden``); the checkpoints stay in view.
+    recordings = root / "recordings"
+    hidden = (
+        *(str(s.resolve()) for s in stores.values()),
+        *(str((root / name).absolute()) for name in ("results", "recordings")),
+    )
     for run in runs:
         stride = f" (frame stride {run.frame_stride})" if run.frame_stride > 1 else ""
         target = root / "results" / run.folder
@@ -163,7 +168,6 @@ def reproduce(
         echo(f"  {path}")
     for path in write_leaderboards(list(results.values()), boards, executor=executor):
         echo(f"  {path}")
-    recordings = root / "recordings"
     inspected = inspected_methods()
     stage(
         5,

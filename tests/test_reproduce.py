@@ -106,13 +106,14 @@ def test_reproduce_evaluates_each_run_and_writes_stride4_first(tmp_path, monkeyp
     for _, cfg, _, _ in evals:  # --retrain: every PPF-Tracker row reads the trained folder
         ppf = {m for m in cfg.methods if m.startswith("ppf-tracker")}
         assert set(cfg.method_options) == ppf
-    # every run hides the same paths (so the workers keep their tracker processes): all stores
-    # and the results folders, never the checkpoints trained into the profile's folder
+    # every run hides the same paths (so the workers keep their tracker processes): all stores,
+    # the results folders and the recordings, never the checkpoints trained into the profile's
     hidden = {c[3] for c in evals}
     assert len(hidden) == 1
     (paths,) = hidden
+    assert str((tmp_path / "quick" / "recordings").absolute()) in paths
     for _, cfg, out, _ in evals:
-        assert cfg.store in paths and out.absolute().parent == Path(paths[-1])
+        assert cfg.store in paths and str(out.absolute().parent) in paths
     assert not any(Path(p).is_relative_to(tmp_path / "quick" / "checkpoints") for p in paths)
     boards = [c for c in calls if c[0] == "boards"]
     assert [c[2] for c in boards] == [tmp_path / "boards" / "stride4", tmp_path / "boards"]
