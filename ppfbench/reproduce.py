@@ -162,9 +162,8 @@ def reproduce(
     results = {r.dataset: root / "results" / r.folder for r in runs if r.frame_stride == 1}
     strided = [root / "results" / r.folder for r in runs if r.frame_stride > 1]
     stage(4, f"leaderboards -> {boards} (stride {STRIDE4}: {boards / 'stride4'})")
-    for path in write_leaderboards(
-        strided, boards / "stride4", executor=executor
-    ):  # first: the index links it
+    # stride 4 first: the index of the stride-1 leaderboards links it
+    for path in write_leaderboards(strided, boards / "stride4", executor=executor):
         echo(f"  {path}")
     for path in write_leaderboards(list(results.values()), boards, executor=executor):
         echo(f"  {path}")

@@ -87,7 +87,8 @@ def test_without_the_sandbox_a_tracker_that_knows_the_path_reads_the_store(
         Path(note).unlink(missing_ok=True)
 
 
-def _in_process(store, out, methods, **kwargs) -> pd.DataFrame:
+def _in_process(store, out, methods, **kwargs) -> pd.Series:
+    """Evaluate in this process; the largest mean rotation error per method."""
     from harness.runner import EvalConfig, evaluate
 
     evaluate(EvalConfig(store=str(store), methods=methods), out, **kwargs)
