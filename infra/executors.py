@@ -30,7 +30,7 @@ def die_with_parent() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _single_threaded_worker() -> None:
+def single_threaded_worker() -> None:
     """Worker initialiser: one thread for numpy's BLAS and for torch, per process; the worker
     dies with its driver."""
     die_with_parent()
@@ -57,7 +57,7 @@ def local_executor(workers: int) -> Executor | None:
     return ProcessPoolExecutor(
         max_workers=workers,
         mp_context=multiprocessing.get_context("spawn"),
-        initializer=_single_threaded_worker,
+        initializer=single_threaded_worker,
     )
 
 

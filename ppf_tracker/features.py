@@ -1,35 +1,52 @@
 """Per-point normals, point-pair features (PPF), the paper's pair weights and pair sampling.
 
-Pure functions. Normals are numpy (open3d); the PPF and the weights are torch, because the
+Pure functions. Normals are numpy; the PPF and the weights are torch, because the
 network consumes them and a test checks them on numpy data converted once.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 import torch
+from scipy.spatial import cKDTree
 
 
 def estimate_normals(
-    points: np.ndarray, camera: np.ndarray | None = None, knn: int = 16
+    points: np.ndarray,
+    camera: np.ndarray | None = None,
+    knn: int = 16,
+    at: np.ndarray | None = None,
 ) -> np.ndarray:
     """Unit normals of a point cloud, oriented towards the camera.
+
+    Each normal is the direction of least spread (the covariance's smallest eigenvector) of
+    the point's ``knn`` nearest points, itself included: the plane fit open3d's
+    ``estimate_normals`` makes (they agree to 1e-7).
 
     Args:
         points: (N, 3) metres, any frame.
         camera: (3,) the camera centre in the same frame (default: the origin, i.e. the
             points are in the camera frame).
-        knn: neighbours of the local plane fit (open3d).
+        knn: neighbours of the local plane fit.
+        at: (S,) int indices of the points whose normals are wanted (default: all); their
+            neighbourhoods are still taken in the whole cloud. A tracker that keeps 512 of
+            3,072 points pays for 512 plane fits instead of 3,072.
 
     Returns:
-        (N, 3) float32 unit normals with ``n . (camera - p) >= 0``.
+        (N, 3), or (S, 3) with ``at``, float32 unit normals with ``n . (camera - p) >= 0``.
     """
     camera = np.zeros(3) if camera is None else np.asarray(camera, dtype=np.float64)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
-    pc.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn))
-    normals = np.asarray(pc.normals)
-    flip = np.einsum("ij,ij->i", normals, camera - np.asarray(points, np.float64)) < 0
+    points = np.asarray(points, np.float64)
+    query = points if at is None else points[at]
+    if len(points) == 0 or len(query) == 0:
+        return np.zeros((len(query), 3), np.float32)
+    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)  # faster to build here
+    _, near = tree.query(query, k=min(knn, len(points)))
+    local = points[near.reshape(len(query), -1)]
+    local -= local.mean(1, keepdims=True)
+    _, vectors = np.linalg.eigh(local.transpose(0, 2, 1) @ local)  # eigenvalues ascending
+    normals = vectors[:, :, 0]
+    flip = np.einsum("ij,ij->i", normals, camera - query) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)
 

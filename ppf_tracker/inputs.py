@@ -37,15 +37,16 @@ def cloud_inputs(
 ) -> CloudInputs:
     """Subsample (N, 3) camera-frame points to ``n_points`` and build the encoder's inputs.
 
-    Normals are estimated on the full cloud (denser neighbourhoods) unless given.
+    Args:
+        normals: (N, 3) the cloud's normals; None: estimated for the kept points only, in
+            the neighbourhoods of the full cloud (denser than the subsample's).
     """
     points = np.asarray(points, np.float32)
-    if normals is None:
-        normals = estimate_normals(points)
     n = len(points)
     index = np.sort(rng.choice(n, n_points, replace=n < n_points))
     sub = points[index]
-    return CloudInputs(index, sub, normals[index], neighbour_indices(sub, net_config))
+    normals = estimate_normals(points, at=index) if normals is None else normals[index]
+    return CloudInputs(index, sub, normals, neighbour_indices(sub, net_config))
 
 
 @dataclass(frozen=True, eq=False)

@@ -49,8 +49,13 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
 
 def se3_log(t: np.ndarray) -> np.ndarray:
     """(4, 4) or (K, 4, 4) poses -> se(3) vectors (6,) or (K, 6) = (omega, v), the inverse of
-    :func:`se3_exp`."""
-    return RigidTransform.from_matrix(np.asarray(t, dtype=np.float64)).as_exp_coords()
+    :func:`se3_exp`.
+
+    The poses are taken as rigid (products of rigid transforms are, to float precision):
+    scipy's orthonormalisation, an SVD per pose, was half of each call's time.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    return RigidTransform(t, normalize=False, copy=False).as_exp_coords()
 
 
 def extrapolate_pose(before: np.ndarray, last: np.ndarray, fraction: float) -> np.ndarray:

@@ -20,7 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from scipy.spatial import cKDTree
 from torch import nn
 
 from ppf_tracker.features import point_pair_features
@@ -57,8 +56,17 @@ def neighbour_indices(points: np.ndarray, cfg: NetConfig) -> np.ndarray:
     """(S, 3) points -> (S, k_local + 2 k_context) int64 indices: the fine neighbours, then
     the two dilated coarse scales."""
     k = cfg.k_context * cfg.dilation * 3
-    _, idx = cKDTree(points).query(points, k=min(k + 1, len(points)))
-    idx = idx[:, 1:]  # drop the point itself
+    # All pairwise squared distances, the k + 1 nearest of each row partitioned off and only
+    # they sorted: a fifth of the points are wanted, and on 512 points this is 2.5 times
+    # faster than a k-d tree query of 109 neighbours.
+    p = np.asarray(points, np.float64)
+    sq = np.einsum("ij,ij->i", p, p)
+    d2 = sq[:, None] + sq[None] - 2 * p @ p.T
+    np.fill_diagonal(d2, -1.0)  # the point itself first, even beside a duplicate
+    kept = min(k + 1, len(p))
+    near = np.argpartition(d2, kept - 1, 1)[:, :kept]
+    near = np.take_along_axis(near, np.argsort(np.take_along_axis(d2, near, 1), 1), 1)
+    idx = near[:, 1:]  # drop the point itself
     if idx.shape[1] < k:
         idx = np.concatenate([idx, np.repeat(idx[:, -1:], k - idx.shape[1], 1)], 1)
     mid = idx[:, : cfg.k_context * cfg.dilation : cfg.dilation]
@@ -67,10 +75,36 @@ def neighbour_indices(points: np.ndarray, cfg: NetConfig) -> np.ndarray:
 
 
 def _gather(x: torch.Tensor, idx: torch.Tensor) -> torch.Tensor:
-    """x (B, S, C), idx (B, S, k) -> (B, S, k, C)."""
+    """x (B, S, C), idx (B, S, k) -> (B, S, k, C): row ``idx`` of each cloud's points.
+
+    One ``index_select`` on the flattened batch: four times faster on a CPU than
+    ``torch.gather`` with an index expanded over the channels.
+    """
     b, s, k = idx.shape
-    flat = idx.reshape(b, s * k, 1).expand(-1, -1, x.shape[-1])
-    return torch.gather(x, 1, flat).reshape(b, s, k, x.shape[-1])
+    rows = (idx + torch.arange(b, device=idx.device)[:, None, None] * x.shape[1]).reshape(-1)
+    return x.reshape(-1, x.shape[-1]).index_select(0, rows).reshape(b, s, k, x.shape[-1])
+
+
+def _max_pooled(mlp: nn.Sequential, x: torch.Tensor, dim: int) -> torch.Tensor:
+    """``mlp(x).amax(dim)`` for an ``mlp`` ending in a ReLU, with that ReLU after the max: they
+    commute (ReLU is monotonic), and the max leaves k times fewer values to clamp."""
+    assert isinstance(mlp[-1], nn.ReLU)
+    return torch.relu(mlp[:-1](x).amax(dim))
+
+
+def _neighbour_rows(
+    layer: nn.Linear, ppf: torch.Tensor, feat: torch.Tensor, idx: torch.Tensor
+) -> torch.Tensor:
+    """``layer(cat([ppf, gather(feat, idx)], -1))``: ppf (B, S, k, 4), feat (B, S, C),
+    idx (B, S, k) -> (B, S, k, out).
+
+    The layer is linear, so its weights are applied to the S point features before they are
+    gathered into the S * k neighbour rows (k times fewer products; the same parameters, equal
+    up to float rounding).
+    """
+    w_ppf, w_feat = layer.weight[:, : ppf.shape[-1]], layer.weight[:, ppf.shape[-1] :]
+    rows = torch.addmm(layer.bias, ppf.reshape(-1, ppf.shape[-1]), w_ppf.T)
+    return rows.reshape(*idx.shape, -1).add_(_gather(feat @ w_feat.T, idx))
 
 
 class PPFNet(nn.Module):
@@ -113,11 +147,11 @@ class PPFNet(nn.Module):
             pair = point_pair_features(p, n, _gather(points, idx), _gather(normals, idx))
             return self._ppf_inputs(pair)
 
-        f1 = self.local(ppf(fine)).amax(2)
-        f2 = self.context(torch.cat([ppf(mid), _gather(f1, mid)], -1)).amax(2)
-        f3 = self.far(torch.cat([ppf(far), _gather(f2, far)], -1)).amax(2)
+        f1 = _max_pooled(self.local, ppf(fine), 2)
+        f2 = _max_pooled(self.context[1:], _neighbour_rows(self.context[0], ppf(mid), f1, mid), 2)
+        f3 = _max_pooled(self.far[1:], _neighbour_rows(self.far[0], ppf(far), f2, far), 2)
         local = torch.cat([f1, f2, f3], -1)
-        g = self.glob(local).amax(1, keepdim=True).expand(-1, local.shape[1], -1)
+        g = _max_pooled(self.glob, local, 1)[:, None].expand(-1, local.shape[1], -1)
         feat = self.point(torch.cat([local, g], -1))
         return feat, self.mask(feat)
 

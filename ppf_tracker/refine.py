@@ -142,6 +142,33 @@ def _point_jacobian(y: np.ndarray, pivot: np.ndarray) -> np.ndarray:
     return jac
 
 
+def point_normal_equations(
+    y: np.ndarray, pivot: np.ndarray, w: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted Gauss-Newton terms ``(sum w J^T J, sum w J^T r)``, (6, 6) and (6,), of
+    point residuals ``r`` (N, 3) at posed points ``y`` (N, 3) with weights ``w`` (N,), where
+    ``J`` is :func:`_point_jacobian`'s.
+
+    In closed form: with ``q = y - pivot`` and ``J = [-[q]x, I]``, ``J^T J`` has the blocks
+    ``|q|^2 I - q q^T``, ``[q]x``, ``-[q]x`` and ``I``, and ``J^T r = (q x r, r)``. Sums of
+    weighted moments of ``q`` replace a (N, 3, 6) Jacobian and its products (a third of the
+    refinement's time on 600 model points).
+    """
+    q = y - pivot
+    wq = w[:, None] * q
+    second = wq.T @ q  # sum w q q^T
+    h = np.zeros((6, 6))
+    h[:3, :3] = np.trace(second) * np.eye(3) - second
+    h[:3, 3:] = skew(wq.sum(0))
+    h[3:, :3] = -h[:3, 3:]
+    h[3:, 3:] = w.sum() * np.eye(3)
+    m = wq.T @ r  # sum w q r^T, whose antisymmetric part is sum w q x r
+    g = np.zeros(6)
+    g[:3] = m[1, 2] - m[2, 1], m[2, 0] - m[0, 2], m[0, 1] - m[1, 0]
+    g[3:] = w @ r
+    return h, g
+
+
 def _about(pivots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Translations by ``+pivot`` and ``-pivot`` as (K, 4, 4) poses, from (K, 3) pivots."""
     to = np.tile(np.eye(4), (len(pivots), 1, 1))
@@ -278,11 +305,9 @@ def _linearise(
             energy += rho.mean() / cfg.geo_sigma_m**2
             w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
             w = w / (len(r) * cfg.geo_sigma_m**2)
-            jac = _point_jacobian(y, poses[k, :3, 3])
-            # the weight folded in first: the same products and sums, twice as fast as a
-            # three-operand einsum
-            h[s, s] += np.einsum("nij,nik->jk", w[:, None, None] * jac, jac)
-            g[s] += np.einsum("n,nij,ni->j", w, jac, r)
+            h_k, g_k = point_normal_equations(y, poses[k, :3, 3], w, r)
+            h[s, s] += h_k
+            g[s] += g_k
         off = vote_offsets[k]
         # Cauchy weight: a vote far from what the geometry supports counts less (an outlier)
         # (rotation and translation separately: one can be an outlier when the other is not)

@@ -30,7 +30,7 @@ import numpy as np
 
 from datasets.config import DATASETS, SplitPlan, profile_config
 from datasets.generate import generate
-from infra.executors import local_executor
+from infra.executors import local_executor, single_threaded_worker
 from infra.machine import describe_machine, machine_line
 from metrics.bench import bench_metrics
 from trackers.methods import methods_in
@@ -147,7 +147,8 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
         rows = []
         ctx = multiprocessing.get_context("spawn")
         for method in methods:
-            with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+            # one thread each for numpy and torch, as in the harness's workers
+            with ProcessPoolExecutor(1, mp_context=ctx, initializer=single_threaded_worker) as pool:
                 rows.append(pool.submit(_track_one, (str(store), method, "")).result())
     for row in rows:
         for category, t in row["categories"].items():

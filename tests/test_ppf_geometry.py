@@ -79,7 +79,10 @@ def test_ppf_is_unchanged_by_a_rigid_motion() -> None:
         return point_pair_features(p[i], n[i], p[j], n[j]).numpy(), pair_weights(n[i], n[j]).numpy()
 
     (f0, w0), (f1, w1) = feats(pts, normals), feats(moved, moved_normals)
-    np.testing.assert_allclose(f0, f1, atol=2e-4)
+    np.testing.assert_allclose(f0[:, 0], f1[:, 0], atol=1e-6)
+    # the angles' cosines: arccos near 0 turns float32 rounding of two nearly parallel
+    # normals (1e-7) into 3e-4 radians
+    np.testing.assert_allclose(np.cos(f0[:, 1:]), np.cos(f1[:, 1:]), atol=1e-5)
     np.testing.assert_allclose(w0, w1, atol=1e-5)
     assert np.all((w0 >= 0.5 - 1e-6) & (w0 <= 1 + 1e-6))
 
@@ -89,3 +92,25 @@ def test_normals_face_the_camera() -> None:
     pts = np.concatenate([pts.reshape(-1, 2), np.full((225, 1), 0.8)], 1)
     n = estimate_normals(pts)
     np.testing.assert_allclose(n, np.tile([0, 0, -1.0], (225, 1)), atol=1e-4)
+
+
+def _curved_cloud(rng: np.random.Generator, n: int = 2000) -> np.ndarray:
+    """(n, 3) points on a wavy sheet about 0.8 m in front of the camera."""
+    xy = rng.uniform(-0.15, 0.15, (n, 2))
+    return np.concatenate([xy, 0.8 + 0.03 * np.sin(xy[:, :1] * 25) * np.cos(xy[:, 1:] * 15)], 1)
+
+
+def test_normals_agree_with_open3d_and_at_picks_the_same_normals() -> None:
+    import open3d as o3d
+
+    rng = np.random.default_rng(3)
+    pts = _curved_cloud(rng)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    pc.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
+    ref = np.asarray(pc.normals)
+    n = estimate_normals(pts)
+    # open3d's normals are unoriented: compare up to sign, then check the orientation
+    assert np.abs(np.einsum("ij,ij->i", n, ref)).min() > 1 - 1e-5
+    assert np.all(np.einsum("ij,ij->i", n, -pts) >= 0)
+    at = np.sort(rng.choice(len(pts), 300, replace=False))
+    np.testing.assert_allclose(estimate_normals(pts, at=at), n[at], atol=1e-6)

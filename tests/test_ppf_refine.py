@@ -13,6 +13,7 @@ from ppf_tracker.refine import (
     PartModel,
     RefineConfig,
     fuse_model,
+    point_normal_equations,
     refine_poses,
     refinement_energy,
     thin_model,
@@ -171,3 +172,22 @@ def test_thinning_keeps_an_even_subset() -> None:
     assert len(thin.points) <= 300 and len(thin.points) >= 250
     np.testing.assert_array_equal(thin.points, model.points[:: -(-1000 // 300)])
     assert thin_model(model, 1000) is model
+
+
+def test_point_normal_equations_match_the_jacobian_by_finite_differences() -> None:
+    """The closed-form (h, g) against a Jacobian of the increment's point motion
+    ``y -> pivot + exp(omega) (y - pivot) + v`` taken by central differences."""
+    rng = np.random.default_rng(4)
+    y, pivot = rng.normal(size=(50, 3)) * 0.2, rng.normal(size=3) * 0.2
+    w, r = rng.uniform(0.1, 1.0, 50), rng.normal(size=(50, 3)) * 0.01
+
+    def moved(delta: np.ndarray) -> np.ndarray:
+        return pivot + (y - pivot) @ so3_exp(delta[:3]).T + delta[3:]
+
+    eps = 1e-6
+    jac = np.stack(
+        [(moved(e * eps) - moved(-e * eps)) / (2 * eps) for e in np.eye(6)], -1
+    )  # (50, 3, 6)
+    h, g = point_normal_equations(y, pivot, w, r)
+    np.testing.assert_allclose(h, np.einsum("n,nij,nik->jk", w, jac, jac), atol=1e-8)
+    np.testing.assert_allclose(g, np.einsum("n,nij,ni->j", w, jac, r), atol=1e-10)
