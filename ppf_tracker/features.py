@@ -40,8 +40,7 @@ def estimate_normals(
     query = points if at is None else points[at]
     if len(points) == 0 or len(query) == 0:
         return np.zeros((len(query), 3), np.float32)
-    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)  # faster to build here
-    _, near = tree.query(query, k=min(knn, len(points)))
+    _, near = cKDTree(points).query(query, k=min(knn, len(points)))
     local = points[near.reshape(len(query), -1)]
     local -= local.mean(1, keepdims=True)
     _, vectors = np.linalg.eigh(local.transpose(0, 2, 1) @ local)  # eigenvalues ascending
