@@ -42,12 +42,56 @@ def estimate_normals(
         return np.zeros((len(query), 3), np.float32)
     _, near = cKDTree(points).query(query, k=min(knn, len(points)))
     local = points[near.reshape(len(query), -1)]
-    local -= local.mean(1, keepdims=True)
-    _, vectors = np.linalg.eigh(local.transpose(0, 2, 1) @ local)  # eigenvalues ascending
-    normals = vectors[:, :, 0]
+    normals = least_spread_directions(local - local.mean(1, keepdims=True))
     flip = np.einsum("ij,ij->i", normals, camera - query) < 0
     normals[flip] *= -1
     return normals.astype(np.float32)
+
+
+def least_spread_directions(local: np.ndarray) -> np.ndarray:
+    """Unit eigenvectors of the smallest eigenvalue of each neighbourhood's scatter matrix.
+
+    In closed form, as ``np.linalg.eigh`` would give them (up to sign) but about three times
+    faster for thousands of 3 x 3 matrices: the smallest eigenvalue by the trigonometric
+    solution of the characteristic cubic (Smith 1961), then the eigenvector as the longest cross
+    product of two rows of ``S - lambda I``. Where the two smallest eigenvalues (nearly) coincide
+    (points on a line, or one point repeated) no direction is singled out and ``eigh`` decides.
+
+    Args:
+        local: (N, k, 3) float64 neighbourhoods, each centred on its mean.
+
+    Returns:
+        (N, 3) float64 unit vectors, any sign.
+    """
+    x, y, z = local[..., 0], local[..., 1], local[..., 2]
+    a, b, c = (x * x).sum(1), (y * y).sum(1), (z * z).sum(1)  # the scatter matrix [[a d e]
+    d, e, f = (x * y).sum(1), (x * z).sum(1), (y * z).sum(1)  #  [d b f] [e f c]]
+    q = (a + b + c) / 3
+    a_, b_, c_ = a - q, b - q, c - q
+    p = np.sqrt((a_ * a_ + b_ * b_ + c_ * c_ + 2 * (d * d + e * e + f * f)) / 6)
+    det = a_ * (b_ * c_ - f * f) - d * (d * c_ - f * e) + e * (d * f - b_ * e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.clip(np.nan_to_num(det / (2 * p**3)), -1.0, 1.0)
+    lam = q + 2 * p * np.cos(np.arccos(r) / 3 + 2 * np.pi / 3)  # the smallest root
+    al, bl, cl = a - lam, b - lam, c - lam
+    crosses = np.stack(
+        [
+            np.stack([d * f - e * bl, e * d - al * f, al * bl - d * d], -1),  # row 0 x row 1
+            np.stack([d * cl - e * f, e * e - al * cl, al * f - d * e], -1),  # row 0 x row 2
+            np.stack([bl * cl - f * f, f * e - d * cl, d * f - bl * e], -1),  # row 1 x row 2
+        ],
+        1,
+    )
+    length2 = (crosses * crosses).sum(2)
+    best = length2.argmax(1)
+    rows = np.arange(len(local))
+    vectors, length2 = crosses[rows, best], length2[rows, best]
+    single = length2 > (1e-12 * q * q) ** 2
+    vectors[single] /= np.sqrt(length2[single])[:, None]
+    if not single.all():
+        rest = local[~single]
+        vectors[~single] = np.linalg.eigh(rest.transpose(0, 2, 1) @ rest)[1][:, :, 0]
+    return vectors
 
 
 def point_pair_features(

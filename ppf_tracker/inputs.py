@@ -33,19 +33,17 @@ def cloud_inputs(
     n_points: int,
     rng: np.random.Generator,
     net_config: NetConfig,
-    normals: np.ndarray | None = None,
 ) -> CloudInputs:
     """Subsample (N, 3) camera-frame points to ``n_points`` and build the encoder's inputs.
 
-    Args:
-        normals: (N, 3) the cloud's normals; None: estimated for the kept points only, in
-            the neighbourhoods of the full cloud (denser than the subsample's).
+    The normals are estimated at the kept points only, in the neighbourhoods of the full cloud
+    (denser than the subsample's); training and tracking both take them from here.
     """
     points = np.asarray(points, np.float32)
     n = len(points)
     index = np.sort(rng.choice(n, n_points, replace=n < n_points))
     sub = points[index]
-    normals = estimate_normals(points, at=index) if normals is None else normals[index]
+    normals = estimate_normals(points, at=index)
     return CloudInputs(index, sub, normals, neighbour_indices(sub, net_config))
 
 

@@ -13,14 +13,12 @@ class Sample:
 
     Attributes:
         points: (N, 3) float32, metres, camera frame.
-        normals: (N, 3) float32 unit normals, towards the camera.
         labels: (N,) int64 global part index of every point (>= K: no part).
         poses: (K, 4, 4) float64 camera_from_part (NaN for parts the instance lacks).
         extents: (K, 3) float64 metres (NaN likewise).
     """
 
     points: np.ndarray
-    normals: np.ndarray
     labels: np.ndarray
     poses: np.ndarray
     extents: np.ndarray

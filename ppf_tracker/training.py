@@ -277,7 +277,7 @@ def make_batch(
     """Subsample clouds, sample pairs and compute their targets from the ground truth."""
     clouds, pairs, targets = [], [], []
     for s in samples:
-        cloud = cloud_inputs(s.points, cfg.points, rng, cfg.net, normals=s.normals)
+        cloud = cloud_inputs(s.points, cfg.points, rng, cfg.net)
         labels = s.labels[cloud.index]
         pr = pair_inputs(cloud, labels, n_parts, cfg.pairs_per_part, 8, rng)
         p_i, p_j = cloud.points[pr.index[:, 0]], cloud.points[pr.index[:, 1]]
@@ -423,7 +423,8 @@ def train(
     batches = _Batches(data, cfg, int(record.get("draws", 0)))
     n_parts = len(data.part_names)
     try:
-        first = batches.first(min(cfg.ring_frames, 256))
+        # 256 frames for the statistics and the ring, fewer when the whole schedule takes fewer
+        first = batches.first(min(cfg.ring_frames, 256, cfg.batch + cfg.steps * cfg.fresh_per_step))
         net_config = resume.net_config if resume else cfg.net
         if resume:
             net, mean_extents, bins = resume.net, resume.mean_extents, resume.bins
@@ -550,7 +551,7 @@ def validate(
     vote_cfg = VoteConfig()
     all_parts = np.arange(n_parts)
     for s in samples:
-        cloud = cloud_inputs(s.points, points, rng, ckpt.net_config, normals=s.normals)
+        cloud = cloud_inputs(s.points, points, rng, ckpt.net_config)
         labels = s.labels[cloud.index]
         feat, mask = encode_cloud(ckpt.net, cloud)
         pr = pair_inputs(cloud, labels, n_parts, pairs_per_part, 8, rng)

@@ -17,7 +17,6 @@ from concurrent.futures import Future, ProcessPoolExecutor
 import numpy as np
 
 from datasets.training_frames import DrawnFrames, FrameSource
-from ppf_tracker.features import estimate_normals
 from ppf_tracker.samples import Sample
 
 _SOURCE: FrameSource | None = None
@@ -38,10 +37,7 @@ def samples_of(drawn: DrawnFrames, part_names: tuple[str, ...]) -> list[Sample]:
         extents = np.full((n_parts, 3), np.nan)
         poses[to_global[: len(drawn.parts)]] = drawn.poses[t]
         extents[to_global[: len(drawn.parts)]] = drawn.extents[t]
-        points = drawn.points[t]
-        samples.append(
-            Sample(points, estimate_normals(points), to_global[drawn.labels[t]], poses, extents)
-        )
+        samples.append(Sample(drawn.points[t], to_global[drawn.labels[t]], poses, extents))
     return samples
 
 

@@ -7,7 +7,12 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from geometry.rigid import apply, invert
-from ppf_tracker.features import estimate_normals, pair_weights, point_pair_features
+from ppf_tracker.features import (
+    estimate_normals,
+    least_spread_directions,
+    pair_weights,
+    point_pair_features,
+)
 from ppf_tracker.lie import extrapolate_pose, se3_exp, se3_log, so3_exp, so3_log
 
 
@@ -114,3 +119,26 @@ def test_normals_agree_with_open3d_and_at_picks_the_same_normals() -> None:
     assert np.all(np.einsum("ij,ij->i", n, -pts) >= 0)
     at = np.sort(rng.choice(len(pts), 300, replace=False))
     np.testing.assert_allclose(estimate_normals(pts, at=at), n[at], atol=1e-6)
+
+
+def test_least_spread_directions_match_eigh_and_survive_degenerate_neighbourhoods() -> None:
+    rng = np.random.default_rng(5)
+    sheets = rng.normal(size=(500, 16, 3)) * rng.uniform(1e-4, 1.0, (500, 1, 3))  # any shape
+    line = np.zeros((16, 3))
+    line[:, 0] = np.linspace(-1, 1, 16)  # two zero eigenvalues: eigh's choice
+    flat = rng.normal(size=(16, 3)) * [1.0, 1.0, 0.0]  # an exact plane: the normal is z
+    local = np.concatenate([sheets, [line, np.zeros((16, 3)), flat]])
+    local -= local.mean(1, keepdims=True)
+    scatter = local.transpose(0, 2, 1) @ local
+    values, vectors = np.linalg.eigh(scatter)
+    got = least_spread_directions(local)
+    np.testing.assert_allclose(np.linalg.norm(got, axis=1), 1.0, atol=1e-12)
+    # every one spans the least spread (on the line, any direction across it does) ...
+    spread = np.einsum("ni,nij,nj->n", got, scatter, got)
+    np.testing.assert_allclose(spread, values[:, 0], atol=1e-10 * values[:, 2].max())
+    # ... and where that direction is unique, it is eigh's
+    unique = values[:, 1] - values[:, 0] > 1e-6 * values[:, 2]
+    assert unique.sum() >= 500
+    dots = np.abs(np.einsum("ij,ij->i", got, vectors[:, :, 0]))[unique]
+    np.testing.assert_allclose(dots, 1.0, atol=1e-9)
+    np.testing.assert_allclose(np.abs(got[-1]), [0, 0, 1], atol=1e-12)
