@@ -138,7 +138,8 @@ def reproduce(
     recordings = root / "recordings"
     hidden = (
         *(str(s.resolve()) for s in stores.values()),
-        *(str((root / name).absolute()) for name in ("results", "recordings")),
+        str((root / "results").absolute()),
+        str(recordings.absolute()),
     )
     for run in runs:
         stride = f" (frame stride {run.frame_stride})" if run.frame_stride > 1 else ""
