@@ -7,7 +7,9 @@ against 1.5-8% for the robot's base link, whose model and registration then slid
 floor. The support is found among the points that lie outside every part's posed box (the
 tracker's own estimates, no ground truth): when most of them lie on one plane, every point of
 that plane is dropped, the ones beside the lowest part included, unless as many of the plane's
-points lie inside the boxes (then the plane is a part's own flat face).
+points lie inside the boxes (then the plane is a part's own flat face). The plane's normal is
+also the object's up (an object stands upright on its support): :func:`levelled` turns the
+root part's estimate onto it.
 
 The plane is found by RANSAC in numpy with a fixed seed (:func:`fit_plane`): open3d's
 ``segment_plane`` runs its iterations in parallel and, seeded or not, did not return the same
@@ -17,12 +19,32 @@ differ between two runs of the same evaluation.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from geometry.boxes import box_distance
 
 
-def support_points(
+@dataclass(frozen=True)
+class Support:
+    """The plane an object stands on, camera frame: ``normal . x + offset = 0`` on it.
+
+    Attributes:
+        normal: (3,) unit vector, on the object's side (along the root part's up axis).
+        offset: metres.
+        on_plane: (N,) bool, the cloud's points within ``distance_m`` of the plane.
+        outside_share: the share of the points outside every part's box that lie on it.
+    """
+
+    normal: np.ndarray
+    offset: float
+    on_plane: np.ndarray
+    outside_share: float
+
+
+def find_support(
     points: np.ndarray,
     poses: np.ndarray,
     extents: np.ndarray,
@@ -30,9 +52,10 @@ def support_points(
     distance_m: float = 0.008,
     box_margin_m: float = 0.01,
     min_share: float = 0.03,
+    min_outside_share: float = 0.5,
     iterations: int = 100,
-) -> np.ndarray:
-    """(N,) bool: the points of the support plane (all False when there is none).
+) -> Support | None:
+    """The support plane of the cloud, or None when there is none.
 
     Args:
         points: (N, 3) metres, camera frame.
@@ -42,30 +65,40 @@ def support_points(
             centre, the root's by at least a fifth of its height.
         distance_m: a point this close to the plane is on it, metres.
         box_margin_m: a point farther than this from every posed box is outside them.
-        min_share: the plane needs at least this share of the cloud, and of the outside points
-            at least half.
+        min_share: the plane needs at least this share of the cloud, and
+        min_outside_share: at least this share of the outside points.
         iterations: RANSAC iterations (seeded, so the result is repeatable).
     """
     points = np.asarray(points, np.float64)
-    out = np.zeros(len(points), bool)
     outside = box_distance(points, poses, extents).min(axis=1) > box_margin_m
     if outside.sum() < max(min_share * len(points), 10):
-        return out
+        return None
     normal, offset, found = fit_plane(points[outside], distance_m, iterations)
-    if found.sum() < max(min_share * len(points), 0.5 * outside.sum()):
-        return out
+    if found.sum() < max(min_share * len(points), min_outside_share * outside.sum()):
+        return None
     up = poses[root, :3, 2]
     if normal @ up < 0:
         normal, offset = -normal, -offset
     if normal @ up < np.cos(np.deg2rad(25.0)):
-        return out
+        return None
     height = poses[:, :3, 3] @ normal + offset  # of every part centre above the plane
     if height.min() <= 0 or height[root] < 0.2 * extents[root, 2]:
-        return out
+        return None
     on_plane = np.abs(points @ normal + offset) < distance_m
     if (on_plane & ~outside).sum() >= (on_plane & outside).sum():
-        return out
-    return on_plane
+        return None
+    return Support(normal, offset, on_plane, float(found.sum() / outside.sum()))
+
+
+def levelled(pose: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(4, 4) ``pose`` turned about its own origin by the smallest rotation that puts its z axis
+    along the (3,) unit ``normal``: an object standing on its support has its up axis along
+    the plane's normal, so this removes the tilt of an estimate and keeps its turn about the
+    vertical and its position."""
+    turn, _ = Rotation.align_vectors(np.asarray(normal, float)[None], pose[None, :3, 2])
+    out = np.array(pose, np.float64, copy=True)
+    out[:3, :3] = turn.as_matrix() @ out[:3, :3]
+    return out
 
 
 def fit_plane(

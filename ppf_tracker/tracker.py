@@ -3,7 +3,8 @@ keyframe policies (the paper's Algorithm 1). Numpy in, poses out; no harness typ
 
 Per frame:
 0. Where the crop holds the support the object stands on, its plane's points are dropped
-   (``remove_support``, ``support.py``). Each child part's last estimate is moved on by a
+   (``remove_support``, ``support.py``) and the root part's estimate is levelled on it (its up
+   axis along the plane's normal, ``level_root``). Each child part's last estimate is moved on by a
    fraction of its last motion (``velocity``): the frame's starting estimate.
 1. The cloud is subsampled; normals (towards the camera) and neighbourhoods are built, and the
    SE(3)-invariant encoder runs once for all parts (features and mask logits).
@@ -61,7 +62,7 @@ from ppf_tracker.relocalise import (
 )
 from ppf_tracker.segmentation import assign_points
 from ppf_tracker.stage_clock import StageClock
-from ppf_tracker.support import support_points
+from ppf_tracker.support import Support, find_support, levelled
 from ppf_tracker.voting import VoteConfig, vote_pose
 
 
@@ -79,6 +80,17 @@ class TrackerConfig:
             starts 30-150 degrees off). On the 20 PM-Videos validation videos 20 degrees lowered
             the mean rotation error from 6.7 to 5.8 (stride 1) and 12.3 to 7.0 degrees
             (stride 4), with the kinematic sigma at 1 cm.
+        remove_support: drop the support plane's points from every frame (``support.py``)
+            where the plane holds at least ``remove_min_share`` of the points outside every
+            part's box (a lower share may be a part's own face).
+        level_root: turn the root part's pose by the least rotation that puts its up axis
+            along the support plane's normal (an object stands upright on its support; the
+            turn about the vertical and the position stay): ``first`` the initial pose at
+            frame 0, ``every`` also the previous estimate at the start of every frame. The
+            root's initial tilt is otherwise kept for the whole video: its model is built at
+            that pose and the root-motion prior holds it there.
+        level_min_share: the plane ``level_root`` uses must hold this share of the points
+            outside every part's box: a wrong plane here costs a tilt, not a part's points.
         restart_from_votes: also refine from the votes and keep the result of lower energy (on
             those videos: better means at stride 4, more lost parts at stride 1; off).
         pairs_per_part: point pairs voted per part and frame.
@@ -116,6 +128,9 @@ class TrackerConfig:
     align_gate_deg: float = 20.0
     restart_from_votes: bool = False
     remove_support: bool = False
+    remove_min_share: float = 0.5
+    level_root: Literal["off", "first", "every"] = "off"
+    level_min_share: float = 0.3
     pairs_per_part: int = 256
     min_part_points: int = 12
     model_points: int = 1500
@@ -171,9 +186,15 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
     #   from 22.6 to 2.2 degrees and the mean over the links from 25.0 to 16.3. Predicting
     #   the child links (``velocity`` 0.5, the default) took 10 videos of a seed-1 store from
-    #   18.8 to 14.2 degrees over links (the 5173-step checkpoint).
+    #   18.8 to 14.2 degrees over links (the 5173-step checkpoint). Levelling the base on
+    #   the support plane every frame (``level_root``; those 10 videos, sampling seeds 0-3)
+    #   took the base from 2.31 to 1.27 degrees at stride 1 and from 2.82 to 1.85 at stride
+    #   4 (``static``: 2.18), the mean over links from 15.66 to 16.20 and from 32.54 to
+    #   31.47; at frame 0 only: base 1.35 and 2.15, links 15.68 and 33.34 (README
+    #   "PPF-Tracker"). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
+    #   9.05 degrees), so it levels nothing there; PM-Videos' crops hold no support.
     "robotarm_videos": {
-        "tracker": {"remove_support": True},
+        "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
     },
 }
@@ -250,13 +271,15 @@ class PPFTracker:
         self._n_parts = len(part_names)
         self._poses = np.asarray(poses, np.float64).copy()
         self._extents = np.asarray(extents, np.float64).copy()
+        children = {j.child for j in joints}
+        self._roots = np.array([k not in children for k in range(self._n_parts)])
+        self._root = int(np.flatnonzero(self._roots)[0])
+        support = self._support(points)
+        self._level_root(support)
         self._keyframes = self._poses.copy()
         self._before: np.ndarray | None = None  # the estimates of the frame before the last
         self._since = np.zeros(self._n_parts, np.int64)
         self._constraints = joint_constraints(list(joints), self._poses)
-        children = {j.child for j in joints}
-        self._roots = np.array([k not in children for k in range(self._n_parts)])
-        self._root = int(np.flatnonzero(self._roots)[0])
         self._intrinsics = intrinsics
         self._search_joints = _searchable_joints(list(joints))
         self._children = {k: [j.child for j in joints if j.parent == k] for k in range(len(poses))}
@@ -267,7 +290,7 @@ class PPFTracker:
         self.relocalise_log: list[tuple[int, int]] = []  # (frame, part) of every re-localisation
         self._vote_offsets: list[list[np.ndarray]] = [[] for _ in range(self._n_parts)]
         self._time = timestamp
-        points = self._without_support(points)
+        points = self._without_support(points, support)
         cloud, _, mask = self._encode(points)
         labels = self._segment(mask, box_distance(cloud.points, self._poses, self._extents))
         self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
@@ -340,7 +363,10 @@ class PPFTracker:
                 self._poses = self._predicted()
             self._before = estimated
         with clock("support"):
-            points = self._without_support(points)
+            support = self._support(points)
+            if self.cfg.level_root == "every":
+                self._level_root(support)
+            points = self._without_support(points, support)
         cloud, feat, mask = self._encode(points)
         with clock("segmentation"):
             labels = self._segment(mask, self._model_distance(cloud.points))
@@ -510,14 +536,36 @@ class PPFTracker:
         )
         return weights
 
-    def _without_support(self, points: np.ndarray) -> np.ndarray:
-        """The (N, 3) cloud less the support plane's points (when ``remove_support``)."""
-        if not self.cfg.remove_support:
-            return points
-        drop = support_points(
-            np.asarray(points, np.float64), self._poses, self._extents, self._root
+    def _support(self, points: np.ndarray) -> Support | None:
+        """The support plane of the (N, 3) cloud under the current estimates (None: none
+        found, or neither ``remove_support`` nor ``level_root`` asks for it)."""
+        if self.cfg.level_root != "off":
+            share = min(self.cfg.level_min_share, self.cfg.remove_min_share)
+        elif self.cfg.remove_support:
+            share = self.cfg.remove_min_share
+        else:
+            return None
+        return find_support(
+            np.asarray(points, np.float64),
+            self._poses,
+            self._extents,
+            self._root,
+            min_outside_share=share,
         )
-        return points[~drop] if (~drop).sum() >= self.cfg.points // 4 else points
+
+    def _level_root(self, support: Support | None) -> None:
+        """Level the root's current pose on ``support`` (``level_root``)."""
+        enough = support is not None and support.outside_share >= self.cfg.level_min_share
+        if self.cfg.level_root != "off" and enough:
+            self._poses[self._root] = levelled(self._poses[self._root], support.normal)
+
+    def _without_support(self, points: np.ndarray, support: Support | None) -> np.ndarray:
+        """The (N, 3) cloud less the ``support`` plane's points (``remove_support``)."""
+        enough = support is not None and support.outside_share >= self.cfg.remove_min_share
+        if not self.cfg.remove_support or not enough:
+            return points
+        keep = ~support.on_plane
+        return points[keep] if keep.sum() >= self.cfg.points // 4 else points
 
     def _align(self, k: int, pose: np.ndarray, observed: np.ndarray) -> np.ndarray:
         """Part k's model registered to its observed points from ``pose`` (open3d point-to-point

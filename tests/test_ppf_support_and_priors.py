@@ -8,7 +8,7 @@ import numpy as np
 
 from ppf_tracker.lie import so3_exp
 from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, sigma_weights
-from ppf_tracker.support import fit_plane, support_points
+from ppf_tracker.support import find_support, fit_plane, levelled
 
 
 def _box_on_floor(rng: np.random.Generator, tilt: np.ndarray):
@@ -45,7 +45,8 @@ def test_the_plane_fit_finds_the_plane_and_repeats_itself() -> None:
 def test_the_floor_is_dropped_and_the_object_kept() -> None:
     rng = np.random.default_rng(0)
     points, is_floor, pose = _box_on_floor(rng, np.array([1.9, 0.2, 0.3]))
-    drop = support_points(points, pose[None], np.full((1, 3), 0.2))
+    support = find_support(points, pose[None], np.full((1, 3), 0.2))
+    drop = support.on_plane
     assert drop[is_floor].mean() > 0.95
     # the box's bottom face touches the floor; nothing else of the box goes
     box_bottom = np.abs((points - pose[:3, 3]) @ pose[:3, 2] + 0.1) < 0.01
@@ -56,11 +57,11 @@ def test_no_support_when_the_plane_is_a_part_face_or_above_the_object() -> None:
     rng = np.random.default_rng(1)
     points, is_floor, pose = _box_on_floor(rng, np.array([1.9, 0.2, 0.3]))
     box = points[~is_floor]
-    assert not support_points(box, pose[None], np.full((1, 3), 0.2)).any()
+    assert find_support(box, pose[None], np.full((1, 3), 0.2)) is None
     # a plane standing on its side (the box's up axis lies in it) is no support
     sideways = pose.copy()
     sideways[:3, :3] = pose[:3, :3] @ so3_exp(np.array([np.pi / 2, 0, 0]))
-    assert not support_points(points, sideways[None], np.full((1, 3), 0.2)).any()
+    assert find_support(points, sideways[None], np.full((1, 3), 0.2)) is None
 
 
 def _cylinder(rng: np.random.Generator) -> np.ndarray:
@@ -119,6 +120,23 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     ablation = TrackerConfig().with_keyframes(mode="none")
     robot = ablation.for_dataset("robotarm_videos")
     assert robot.remove_support and robot.refine.root_motion_deg_per_s == 3.0
+    assert robot.level_root == "every" and ablation.for_dataset("reart_videos").level_root == "off"
     assert robot.keyframes.mode == "none"
     assert ablation.for_dataset("pm_videos") == ablation
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s is None
+
+
+def test_levelling_removes_the_tilt_and_keeps_the_turn_and_position() -> None:
+    rng = np.random.default_rng(4)
+    points, _, pose = _box_on_floor(rng, np.array([1.9, 0.2, 0.3]))
+    support = find_support(points, pose[None], np.full((1, 3), 0.2))
+    assert abs(support.normal @ pose[:3, 2] - 1) < 1e-5  # the floor's normal is the box's up
+    tilted = pose.copy()
+    tilt = so3_exp(np.array([0.03, -0.04, 0.0]))  # 2.9 degrees about the box's own x and y
+    tilted[:3, :3] = pose[:3, :3] @ tilt @ so3_exp(np.array([0.0, 0.0, 0.05]))  # and a turn
+    level = levelled(tilted, support.normal)
+    assert np.allclose(level[:3, 2], support.normal) and np.allclose(level[:3, 3], pose[:3, 3])
+    between = pose[:3, :3].T @ level[:3, :3]  # only the turn about the up axis is left
+    assert np.allclose(between[:, 2], [0, 0, 1], atol=1e-6)
+    assert abs(np.arctan2(between[1, 0], between[0, 0]) - 0.05) < 5e-3
+    assert np.allclose(levelled(pose, support.normal), pose, atol=1e-5)

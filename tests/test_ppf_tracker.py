@@ -268,3 +268,70 @@ def test_part_frames_move_once_to_the_median_of_their_centre_votes(tiny_store, c
         assert n_votes >= 2
         np.testing.assert_array_equal(offset, expected)
         assert np.linalg.norm(offset) > 0
+
+
+@pytest.mark.parametrize("mode", ["off", "first", "every"])
+def test_the_root_is_levelled_on_the_floor_it_stands_on(tiny_store, checkpoints, mode):
+    """``level_root``: the root's tilt is taken from the support plane (its up axis along the
+    plane's normal; the turn about the vertical and the position stay as given), at frame 0
+    (``first``, ``every``) and on the previous estimate of every frame (``every``); ``off``
+    keeps the given pose."""
+    import dataclasses
+
+    from harness.episode import initial_state
+    from ppf_tracker.kinematics import Joint
+    from ppf_tracker.lie import so3_exp
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta = next(m for m in store.videos("test") if m.category == "laptop")
+    init = initial_state(store, meta.video_id)
+    joints = [
+        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
+        for i, j in enumerate(meta.joints)
+    ]
+    ups = store.read(meta.video_id, "gt/poses", [0, 1])[:, 0, :3, 2]  # the root's true up axis
+
+    def with_floor(t: int) -> np.ndarray:
+        """Frame t's cloud and 1500 points of a floor through its lowest point, normal ``up``."""
+        up = ups[t]
+        cloud = store.read(meta.video_id, "obs/points", [t])[0].astype(np.float64)
+        u = np.cross(up, [1.0, 0, 0])
+        u /= np.linalg.norm(u)
+        grid = np.random.default_rng(t).uniform(-0.4, 0.4, (1500, 2)) @ np.stack(
+            [u, np.cross(up, u)]
+        )
+        return np.vstack([cloud, grid + cloud[np.argmin(cloud @ up)]])
+
+    def tilt_deg(pose: np.ndarray, t: int = 0) -> float:
+        return float(np.degrees(np.arccos(np.clip(pose[:3, 2] @ ups[t], -1, 1))))
+
+    given = init.poses.copy()
+    given[0, :3, :3] = given[0, :3, :3] @ so3_exp(np.array([0.05, 0.0, 0.0]))  # 2.9 deg more
+    cfg = dataclasses.replace(TrackerConfig(), level_root=mode)
+    tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "laptop.pt"), cfg)
+    tracker.reset(with_floor(0), meta.parts, given, init.extents, joints)
+    if mode == "off":
+        np.testing.assert_array_equal(tracker._poses, given)
+    else:
+        assert tilt_deg(tracker._poses[0]) < 0.5 < 2.0 < tilt_deg(given[0])
+        np.testing.assert_array_equal(tracker._poses[0][:3, 3], given[0, :3, 3])
+        turn = given[0, :3, :3].T @ tracker._poses[0][:3, :3]  # the least rotation: none about z
+        assert abs(turn[0, 1] - turn[1, 0]) < 1e-3
+        np.testing.assert_array_equal(tracker._poses[1:], given[1:])  # the root only
+    # a frame that starts tilted: levelled before it is tracked only with ``every``
+    tracker._poses[0][:3, :3] = tracker._poses[0][:3, :3] @ so3_exp(np.array([0.0, 0.05, 0.0]))
+    tilted = tilt_deg(tracker._poses[0], 1)
+    starts = []
+    real = PPFTracker._encode
+
+    def spy(self, points):  # the network runs after the support's stage
+        starts.append(tilt_deg(self._poses[0], 1))
+        return real(self, points)
+
+    PPFTracker._encode = spy
+    try:
+        tracker.step(with_floor(1))
+    finally:
+        PPFTracker._encode = real
+    assert starts == [tilted] if mode != "every" else starts[0] < 0.5 < 2.0 < tilted
