@@ -48,9 +48,7 @@ def sample_object_points(
     on_object = (part_id >= 0) & (part_id < n_parts)
     if not (on_object & (depth > 0)).any():
         raise ValueError("the object is not visible in this frame")
-    crop = on_object
-    if crop_margin_px > 0:
-        crop = ndimage.binary_dilation(on_object, iterations=crop_margin_px)
+    crop = grown_mask(on_object, crop_margin_px) if crop_margin_px > 0 else on_object
     pixels = np.argwhere(crop & (depth > 0))
     if len(pixels) >= n_points:
         chosen = rng.choice(len(pixels), size=n_points, replace=False)
@@ -61,6 +59,21 @@ def sample_object_points(
     ids = part_id[pixels[:, 0], pixels[:, 1]]
     labels = np.where((ids >= 0) & (ids < n_parts), ids, NOT_OBJECT).astype(np.uint8)
     return backproject(depth, pixels, intr), labels
+
+
+def grown_mask(mask: np.ndarray, margin_px: int) -> np.ndarray:
+    """(H, W) bool: ``mask`` grown by ``margin_px`` steps of 4-connected dilation (scipy's
+    ``binary_dilation`` with that many iterations), computed in the mask's bounding box widened
+    by the margin only: nothing outside it can be reached, so the result is the same as over
+    the whole image at a fraction of the cost (an object covers a small part of the frame)."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    out = np.zeros_like(mask, dtype=bool)
+    if not len(rows):
+        return out
+    r0, r1 = max(rows[0] - margin_px, 0), min(rows[-1] + margin_px + 1, mask.shape[0])
+    c0, c1 = max(cols[0] - margin_px, 0), min(cols[-1] + margin_px + 1, mask.shape[1])
+    out[r0:r1, c0:c1] = ndimage.binary_dilation(mask[r0:r1, c0:c1], iterations=margin_px)
+    return out
 
 
 CANONICAL_POINTS = 1024

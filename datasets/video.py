@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import tempfile
 import zlib
@@ -148,19 +149,35 @@ def _load_object(object_dir: str, category: str) -> tuple[ArticulatedObject, Sap
         return obj, SapienKinematics(obj)  # both read the files while the copy exists
 
 
+@functools.lru_cache(maxsize=2)
+def _load_robot(
+    urdf: str,
+    version: int,
+    category: str,
+    instance_id: str,
+    merge_joints: tuple[str, ...],
+    package_path: tuple[str, ...],
+) -> tuple[ArticulatedObject, SapienKinematics]:
+    """A robot and its kinematics, loaded once per worker process and URDF ``version`` (its
+    modification time): every video of a robot is of the same one, and reading a robot's
+    meshes took about 0.6 s, an eighth of a 100-frame video's time. Nothing of either is
+    changed by a video (the kinematics only answer link poses for joint states)."""
+    obj = load_urdf(urdf, category, instance_id, None, merge_joints, package_path)
+    return obj, SapienKinematics(obj)
+
+
 def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
     if cfg.urdf is not None:
-        obj = load_urdf(
+        obj, kin = _load_robot(
             job.object_dir,
+            Path(job.object_dir).stat().st_mtime_ns,
             job.category,
             job.instance_id,
-            None,
-            cfg.merge_joints,
-            cfg.package_path,
+            tuple(cfg.merge_joints),
+            tuple(cfg.package_path),
         )
-        kin = SapienKinematics(obj)
     else:
         obj, kin = _load_object(job.object_dir, job.category)
     for attempt in range(MAX_ATTEMPTS):

@@ -124,3 +124,22 @@ def test_bad_requests_for_the_new_datasets(tmp_path):
     )
     assert result.exit_code == 2 and "unknown category 'toaster'" in result.output
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_the_crop_grows_the_mask_as_a_dilation_of_the_whole_image() -> None:
+    """``grown_mask`` dilates the mask's bounding box only; the crop is the same as scipy's
+    dilation of the whole image, at the image's borders and for scattered masks too."""
+    from scipy import ndimage
+
+    from datasets.sampling import grown_mask
+
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        h, w = rng.integers(5, 90, 2)
+        mask = rng.random((h, w)) < rng.choice([0.0, 0.002, 0.03])
+        r, c = rng.integers(0, h), rng.integers(0, w)
+        mask[r : r + rng.integers(1, 30), c : c + rng.integers(1, 30)] = True
+        for margin in (1, 4, 6):
+            expected = ndimage.binary_dilation(mask, iterations=margin)
+            np.testing.assert_array_equal(grown_mask(mask, margin), expected)
+    assert not grown_mask(np.zeros((4, 5), bool), 3).any()
