@@ -65,7 +65,10 @@ def grown_mask(mask: np.ndarray, margin_px: int) -> np.ndarray:
     """(H, W) bool: ``mask`` grown by ``margin_px`` steps of 4-connected dilation (scipy's
     ``binary_dilation`` with that many iterations), computed in the mask's bounding box widened
     by the margin only: nothing outside it can be reached, so the result is the same as over
-    the whole image at a fraction of the cost (an object covers a small part of the frame)."""
+    the whole image at a fraction of the cost (an object covers a small part of the frame).
+    ``margin_px`` must be at least 1 (scipy reads fewer iterations as "until nothing changes")."""
+    if margin_px < 1:
+        raise ValueError(f"margin_px must be at least 1, got {margin_px}")
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     out = np.zeros_like(mask, dtype=bool)
     if not len(rows):

@@ -159,9 +159,10 @@ def _load_robot(
     package_path: tuple[str, ...],
 ) -> tuple[ArticulatedObject, SapienKinematics]:
     """A robot and its kinematics, loaded once per worker process and URDF ``version`` (its
-    modification time): every video of a robot is of the same one, and reading a robot's
-    meshes took about 0.6 s, an eighth of a 100-frame video's time. Nothing of either is
-    changed by a video (the kinematics only answer link poses for joint states)."""
+    modification time): every video of a robot is of the same one, and reading the Panda's
+    meshes and building its kinematics took 0.2-0.4 s, a few per cent of a 100-frame video.
+    Nothing of either is changed by a video (the kinematics only answer link poses for joint
+    states)."""
     obj = load_urdf(urdf, category, instance_id, None, merge_joints, package_path)
     return obj, SapienKinematics(obj)
 

@@ -27,7 +27,7 @@ from scipy.spatial.transform import Rotation
 from geometry.boxes import box_distance
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Support:
     """The plane an object stands on, camera frame: ``normal . x + offset = 0`` on it.
 
@@ -65,8 +65,9 @@ def find_support(
             centre, the root's by at least a fifth of its height.
         distance_m: a point this close to the plane is on it, metres.
         box_margin_m: a point farther than this from every posed box is outside them.
-        min_share: the plane needs at least this share of the cloud, and
-        min_outside_share: at least this share of the outside points.
+        min_share: the plane needs at least this share of the cloud.
+        min_outside_share: the plane needs at least this share of the points outside the
+            boxes (dropping its points asks for half; levelling on it for less).
         iterations: RANSAC iterations (seeded, so the result is repeatable).
     """
     points = np.asarray(points, np.float64)

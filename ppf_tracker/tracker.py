@@ -192,7 +192,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   4 (``static``: 2.18), the mean over links from 15.66 to 16.20 and from 32.54 to
     #   31.47; at frame 0 only: base 1.35 and 2.15, links 15.68 and 33.34 (README
     #   "PPF-Tracker"). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
-    #   9.05 degrees), so it levels nothing there; PM-Videos' crops hold no support.
+    #   9.05 degrees at frame 0 only), so it is off there; PM-Videos' crops hold no support.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},

@@ -143,3 +143,5 @@ def test_the_crop_grows_the_mask_as_a_dilation_of_the_whole_image() -> None:
             expected = ndimage.binary_dilation(mask, iterations=margin)
             np.testing.assert_array_equal(grown_mask(mask, margin), expected)
     assert not grown_mask(np.zeros((4, 5), bool), 3).any()
+    with pytest.raises(ValueError, match="at least 1"):
+        grown_mask(np.ones((4, 5), bool), 0)
