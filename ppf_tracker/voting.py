@@ -120,12 +120,15 @@ def vote_centre(
     rng = spec.ranges()
     mu, mu_mass = _mode_subbin(mu_prob, *rng["mu"][:2])
     nu, nu_mass = _mode_subbin(nu_prob, *rng["nu"][:2])
-    w = weights * mu_mass * nu_mass
     d = p_j - p_i
-    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    length = np.linalg.norm(d, axis=1, keepdims=True)
+    d /= np.maximum(length, 1e-12)
+    # two coincident points (a cloud with fewer pixels than points repeats some) have no line,
+    # so no circle: such a pair gets no weight
+    w = np.where(length[:, 0] > 1e-12, weights * mu_mass * nu_mass, 0.0)
     helper = np.where(np.abs(d[:, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
     a = _cross(d, helper)
-    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    a /= np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-12)
     b = _cross(d, a)
     theta = np.linspace(0, 2 * np.pi, cfg.circle_samples, endpoint=False)
     foot = p_i + mu[:, None] * d

@@ -61,3 +61,26 @@ def test_fibonacci_cap_covers_the_cap_only() -> None:
     np.testing.assert_allclose(np.linalg.norm(pts, axis=1), 1, atol=1e-12)
     angles = np.rad2deg(np.arccos(np.clip(pts @ axis, -1, 1)))
     assert angles.max() <= 20 + 1e-9 and angles.max() > 19
+
+
+def test_a_pair_of_coincident_points_casts_no_centre_vote() -> None:
+    """A cloud with fewer pixels than points repeats some: a pair of one point twice has no
+    line, so no circle; it must neither produce NaNs nor move the vote."""
+    import warnings
+
+    spec = BinSpec(radius_m=0.3)
+    cfg = VoteConfig()
+    rng, p_i, p_j, rot, centre, probs, _ = _exact_votes(1, spec)
+    ref_centre = centre + rng.normal(0, 0.015, 3)
+    weights = np.ones(len(p_i))
+    clean = vote_centre(p_i, p_j, probs["mu"], probs["nu"], weights, spec, ref_centre, cfg)
+    twice = p_i.copy()
+    twice[:20] = p_j[:20]  # 20 pairs of one point with itself, their bins kept
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = vote_centre(twice, p_j, probs["mu"], probs["nu"], weights, spec, ref_centre, cfg)
+    drop = vote_centre(
+        p_i[20:], p_j[20:], probs["mu"][20:], probs["nu"][20:], weights[20:], spec, ref_centre, cfg
+    )
+    np.testing.assert_allclose(got, drop, atol=1e-12)
+    assert np.linalg.norm(got - centre) < 0.002 and np.linalg.norm(clean - centre) < 0.002
