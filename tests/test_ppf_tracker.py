@@ -335,3 +335,40 @@ def test_the_root_is_levelled_on_the_floor_it_stands_on(tiny_store, checkpoints,
     finally:
         PPFTracker._encode = real
     assert starts == [tilted] if mode != "every" else starts[0] < 0.5 < 2.0 < tilted
+
+
+def test_a_plane_too_weak_to_drop_can_still_level_the_root(tiny_store, checkpoints):
+    """The support's points are dropped only where the plane holds half of the points outside
+    the part boxes (``remove_min_share``); levelling asks for less (``level_min_share``)."""
+    import dataclasses
+
+    from harness.episode import initial_state
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta = next(m for m in store.videos("test") if m.category == "laptop")
+    init = initial_state(store, meta.video_id)
+    up = store.read(meta.video_id, "gt/poses", [0])[0, 0, :3, 2]
+    cloud = store.read(meta.video_id, "obs/points", [0])[0].astype(np.float64)
+    u = np.cross(up, [1.0, 0, 0])
+    u /= np.linalg.norm(u)
+    rng = np.random.default_rng(0)
+    lowest = cloud[np.argmin(cloud @ up)]
+    floor = rng.uniform(-0.4, 0.4, (1500, 2)) @ np.stack([u, np.cross(up, u)]) + lowest
+    clutter = rng.uniform(-0.1, 0.1, (2000, 3)) + lowest + 0.3 * up + 0.6 * u  # off the plane
+    weak = np.vstack([cloud, floor, clutter])  # the floor: under half of the outside points
+    strong = np.vstack([cloud, floor])
+    for level_root in ("off", "every"):
+        cfg = dataclasses.replace(TrackerConfig(), remove_support=True, level_root=level_root)
+        tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "laptop.pt"), cfg)
+        tracker._poses, tracker._extents, tracker._root = init.poses.copy(), init.extents, 0
+        support = tracker._support(weak)
+        if level_root == "off":
+            assert support is None
+        else:
+            assert 0.3 <= support.outside_share < 0.5
+        assert len(tracker._without_support(weak, support)) == len(weak)  # nothing dropped
+        support = tracker._support(strong)
+        assert support.outside_share >= 0.5
+        kept = tracker._without_support(strong, support)
+        assert len(strong) - len(kept) >= 0.95 * len(floor)  # the floor is dropped
