@@ -13,6 +13,17 @@ metres: the mean distance of the observation from the posed model, plus a small 
 When ``E < phi`` (the paper's ``phi = 0.01``, 1 cm) the frame is consistent with the model and
 becomes the part's new keyframe.
 
+Distances to the model's surface, not to its samples (``KeyframeConfig.distance``): the
+tracker's model is its own observations, sampled as densely as the 512 points of the first
+frame allow, so on a large part its points are 2-3 cm apart (a drawer cabinet) and an
+observation lying exactly on its surface is still 1-3 cm from the nearest model point. Read
+literally, the rule then took no keyframe after frame 0 on any drawer or dishwasher part, while
+on eyeglasses (model points 1 mm apart) it took nearly every frame. So each observed point's
+distance is taken less the spacing of the model point it meets (that point's distance to its
+nearest other model point, clipped at 0): about the distance to the surface the samples stand
+for. A dense model (the canonical control's) has a spacing of a millimetre or two, and the rule
+is the paper's there.
+
 Why directed (observed to model) and not symmetric: the symmetric sum also counts model points
 that this view does not see, so ``E`` grows with the model's size and with every change of view;
 on PM-Videos laptops it never fell below 1 cm, and no keyframe was ever taken (measured on a
@@ -37,25 +48,65 @@ class KeyframeConfig:
             ``fixed`` (every ``interval`` tracked frames) or ``dynamic`` (energy below ``phi``).
         interval: frames between keyframes in ``fixed`` mode.
         phi_m: the dynamic threshold on the energy, metres.
+        distance: ``surface`` (each distance less the spacing of the model point it meets, see
+            the module docstring) or ``points`` (the distance to the nearest model point).
     """
 
     mode: Literal["none", "fixed", "dynamic"] = "dynamic"
     interval: int = 15
     phi_m: float = 0.01
+    distance: Literal["surface", "points"] = "surface"
+
+
+def sample_spacing(points: np.ndarray, tree: cKDTree | None = None) -> np.ndarray:
+    """(M,) each of the (M, 3) points' distance to its nearest other point, metres (0 for a
+    single point). ``tree``: a k-d tree of ``points`` when one exists."""
+    if len(points) < 2:
+        return np.zeros(len(points))
+    dist, _ = (cKDTree(points) if tree is None else tree).query(points, k=2)
+    return dist[:, 1]
+
+
+def grown_spacing(before: np.ndarray, points: np.ndarray, tree: cKDTree) -> np.ndarray:
+    """:func:`sample_spacing` of a grown model, from the spacing of the model it grew from.
+
+    Args:
+        before: (B,) the spacing of the model before, whose B points are the first B of
+            ``points`` (a fused model keeps its old points and appends the new ones).
+        points: (M, 3) the grown model's points, M >= B; ``tree`` their k-d tree.
+
+    Returns:
+        (M,) the same values as ``sample_spacing(points)``: an old point's nearest other point
+        is its old one or an added point; only the added points are searched in the whole
+        model (a fused model of 4000 points took 7 ms to search whole, measured).
+    """
+    n = len(before)
+    added = points[n:]
+    if n < 2 or len(added) == 0:
+        return sample_spacing(points, tree)
+    nearest_added, _ = cKDTree(added).query(points[:n])
+    return np.concatenate([np.minimum(before, nearest_added), tree.query(added, k=2)[0][:, 1]])
 
 
 def keyframe_energy(
-    predicted: np.ndarray, observed: np.ndarray, tree: cKDTree | None = None
+    predicted: np.ndarray,
+    observed: np.ndarray,
+    tree: cKDTree | None = None,
+    spacing: np.ndarray | None = None,
 ) -> float:
     """``(D_C + D_H) / |P|`` in metres, for (M, 3) predicted and (N, 3) observed points.
 
     ``tree``: a k-d tree of ``predicted`` when one exists (the distances are rigid-invariant, so
     the tracker passes its model's tree and the observation moved into the part frame).
-    Returns ``inf`` when either cloud is empty.
+    ``spacing``: (M,) the predicted points' :func:`sample_spacing`; given, each distance is
+    taken less the spacing of the predicted point it meets, clipped at 0 (the distance to the
+    sampled surface; None: to the nearest sample). Returns ``inf`` when either cloud is empty.
     """
     if len(predicted) == 0 or len(observed) == 0:
         return float("inf")
-    dist, _ = (cKDTree(predicted) if tree is None else tree).query(observed)
+    dist, nearest = (cKDTree(predicted) if tree is None else tree).query(observed)
+    if spacing is not None:
+        dist = np.maximum(dist - spacing[nearest], 0.0)
     return float(dist.sum() + dist.max()) / len(observed)
 
 

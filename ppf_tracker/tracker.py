@@ -43,7 +43,13 @@ from geometry.rigid import apply, invert, make_pose
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
-from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
+from ppf_tracker.keyframes import (
+    KeyframeConfig,
+    grown_spacing,
+    is_new_keyframe,
+    keyframe_energy,
+    sample_spacing,
+)
 from ppf_tracker.kinematics import Joint, joint_constraints
 from ppf_tracker.lie import extrapolate_pose, rotation_angle_deg
 from ppf_tracker.refine import (
@@ -154,8 +160,13 @@ class TrackerConfig:
         changes = DATASET_SETTINGS.get(dataset, {})
         refine = dataclasses.replace(self.refine, **changes.get("refine", {}))
         relocalise = dataclasses.replace(self.relocalise, **changes.get("relocalise", {}))
+        keyframes = dataclasses.replace(self.keyframes, **changes.get("keyframes", {}))
         return dataclasses.replace(
-            self, refine=refine, relocalise=relocalise, **changes.get("tracker", {})
+            self,
+            refine=refine,
+            relocalise=relocalise,
+            keyframes=keyframes,
+            **changes.get("tracker", {}),
         )
 
     def with_keyframes(self, **changes) -> TrackerConfig:
@@ -193,9 +204,15 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   31.47; at frame 0 only: base 1.35 and 2.15, links 15.68 and 33.34 (README
     #   "PPF-Tracker"). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
     #   9.05 degrees at frame 0 only), so it is off there; PM-Videos' crops hold no support.
+    #   The keyframe energy to the model's surface (``KeyframeConfig.distance``, the default
+    #   elsewhere) made the links take a keyframe at nearly every frame (their models are
+    #   50-180 points) and took the mean over links from 18.23 to 21.97 degrees (sampling
+    #   seed 0) and from 15.56 to 22.84 (seed 1), so the robot keeps the distance to the
+    #   nearest model point.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
+        "keyframes": {"distance": "points"},
     },
 }
 """Settings per dataset that differ from :class:`TrackerConfig`'s defaults (PM-Videos')."""
@@ -296,6 +313,7 @@ class PPFTracker:
         self._models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
         self._thin_models: list[PartModel] = [None] * self._n_parts  # type: ignore[list-item]
         self._model_clouds: list[o3d.geometry.PointCloud] = [None] * self._n_parts  # type: ignore[list-item]
+        self._spacings: list[np.ndarray | None] = [None] * self._n_parts
         self._fixed_models = canonical_models is not None
         for k in range(self._n_parts):
             if canonical_models is None:
@@ -313,13 +331,22 @@ class PPFTracker:
         self._models[k] = PartModel.from_points(apply(invert(self._poses[k]), observed))
         self._thin_model(k)
 
-    def _thin_model(self, k: int) -> None:
-        """Part k's thinned model, which the refinement and ICP use, and its open3d cloud
-        (derived once per model change, not per frame)."""
-        self._thin_models[k] = thin_model(self._models[k], self.cfg.refine.model_points)
+    def _thin_model(self, k: int, grown: bool = False) -> None:
+        """Part k's thinned model, which the refinement and ICP use, its open3d cloud, and the
+        model's point spacing for the keyframe energy (derived once per model change, not per
+        frame; ``grown``: the model is the previous one with points appended)."""
+        model = self._models[k]
+        self._thin_models[k] = thin_model(model, self.cfg.refine.model_points)
         self._model_clouds[k] = o3d.geometry.PointCloud(
             o3d.utility.Vector3dVector(self._thin_models[k].points)
         )
+        keys = self.cfg.keyframes
+        if keys.mode != "dynamic" or keys.distance != "surface" or model.tree is None:
+            self._spacings[k] = None
+        elif grown and self._spacings[k] is not None:
+            self._spacings[k] = grown_spacing(self._spacings[k], model.points, model.tree)
+        else:
+            self._spacings[k] = sample_spacing(model.points, model.tree)
 
     def _fuse_model(self, k: int, local: np.ndarray) -> None:
         """Grow part k's model by the (N, 3) part-frame points it does not cover yet."""
@@ -328,7 +355,7 @@ class PPFTracker:
             before, local, self.cfg.fuse_spacing, self.cfg.fused_points, self._rng
         )
         if self._models[k] is not before:
-            self._thin_model(k)
+            self._thin_model(k, grown=True)
 
     def step(
         self,
@@ -631,7 +658,7 @@ class PPFTracker:
                 local = apply(invert(self._poses[k]), observed[k])  # in the part frame
                 model = self._models[k]
                 energy = (
-                    keyframe_energy(model.points, local, model.tree)
+                    keyframe_energy(model.points, local, model.tree, self._spacings[k])
                     if self.cfg.keyframes.mode == "dynamic"
                     else 0.0
                 )

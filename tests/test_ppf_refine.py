@@ -4,9 +4,16 @@ thin; the keyframe rule."""
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from geometry.rigid import apply
-from ppf_tracker.keyframes import KeyframeConfig, is_new_keyframe, keyframe_energy
+from ppf_tracker.keyframes import (
+    KeyframeConfig,
+    grown_spacing,
+    is_new_keyframe,
+    keyframe_energy,
+    sample_spacing,
+)
 from ppf_tracker.kinematics import AXIS_SPAN_M, Joint, constraint_residuals, joint_constraints
 from ppf_tracker.lie import se3_exp, so3_exp, so3_log
 from ppf_tracker.refine import (
@@ -147,6 +154,52 @@ def test_keyframe_energy_and_policies() -> None:
     fixed = KeyframeConfig(mode="fixed", interval=15)
     assert [is_new_keyframe(fixed, n, 0.0) for n in (1, 14, 15)] == [False, False, True]
     assert is_new_keyframe(KeyframeConfig(mode="none"), 1, far)
+
+
+def test_the_surface_energy_takes_a_sparse_model_on_its_surface_and_not_off_it() -> None:
+    """A model sampled 3 cm apart (a drawer's first model) and a dense observation of the same
+    plate: to the nearest sample the energy is over 1 cm even with the observation on the
+    plate; to the sampled surface it is under 1 cm there and over it 5 cm in front (an offset
+    within the spacing is not seen: the tolerance is the model's own sampling)."""
+    grid = np.arange(-0.21, 0.2101, 0.03)
+    model = np.stack(np.meshgrid(grid, grid, [0.0]), -1).reshape(-1, 3)
+    spacing = sample_spacing(model)
+    brute = np.sort(np.linalg.norm(model[:, None] - model[None], axis=-1), axis=1)[:, 1]
+    np.testing.assert_allclose(spacing, brute)
+    np.testing.assert_allclose(spacing, 0.03)
+    assert sample_spacing(model[:1]).tolist() == [0.0]
+    rng = np.random.default_rng(2)
+    on_plate = rng.uniform(-0.18, 0.18, (500, 3)) * [1, 1, 0]
+    in_front = on_plate + [0, 0, 0.05]
+    assert keyframe_energy(model, on_plate) > 0.01  # the paper's rule read literally
+    assert keyframe_energy(model, on_plate, spacing=spacing) < 0.01
+    assert keyframe_energy(model, in_front, spacing=spacing) > 0.01
+    fine = np.arange(-0.1, 0.1001, 0.002)  # a dense model: its spacing is all that changes
+    dense = np.stack(np.meshgrid(fine, fine, [0.0]), -1).reshape(-1, 3)
+    off = rng.uniform(-0.09, 0.09, (500, 3)) * [1, 1, 0] + [0, 0, 0.02]
+    literal = keyframe_energy(dense, off)
+    surface = keyframe_energy(dense, off, spacing=sample_spacing(dense))
+    assert literal >= 0.02  # every distance and the largest one less the 2 mm spacing:
+    np.testing.assert_allclose(surface, literal - 0.002 * (1 + 1 / len(off)), atol=1e-9)
+
+
+def test_a_grown_model_s_spacing_is_its_spacing_searched_whole() -> None:
+    """The spacing kept through a fusion equals the one computed afresh, with points added
+    near old ones, far from them, and on top of one (a repeated point has spacing 0)."""
+    rng = np.random.default_rng(8)
+    old = rng.uniform(-0.1, 0.1, (400, 3))
+    for added in (
+        old[:50] + rng.normal(0, 0.001, (50, 3)),  # near old points: their spacing shrinks
+        rng.uniform(0.2, 0.3, (30, 3)),  # far away
+        np.concatenate([old[:1], rng.uniform(-0.1, 0.1, (5, 3))]),  # one repeated point
+        np.zeros((0, 3)),
+    ):
+        points = np.concatenate([old, added])
+        grown = grown_spacing(sample_spacing(old), points, cKDTree(points))
+        np.testing.assert_array_equal(grown, sample_spacing(points))
+    assert grown_spacing(np.zeros(1), old[:3], cKDTree(old[:3])).tolist() == (
+        sample_spacing(old[:3]).tolist()
+    )
 
 
 def test_fusing_adds_only_uncovered_surface_and_keeps_the_old_points() -> None:

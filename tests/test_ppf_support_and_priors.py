@@ -121,7 +121,8 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     robot = ablation.for_dataset("robotarm_videos")
     assert robot.remove_support and robot.refine.root_motion_deg_per_s == 3.0
     assert robot.level_root == "every" and ablation.for_dataset("reart_videos").level_root == "off"
-    assert robot.keyframes.mode == "none"
+    assert robot.keyframes.mode == "none" and robot.keyframes.distance == "points"
+    assert ablation.for_dataset("reart_videos").keyframes.distance == "surface"
     assert ablation.for_dataset("pm_videos") == ablation
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s is None
 

@@ -372,3 +372,40 @@ def test_a_plane_too_weak_to_drop_can_still_level_the_root(tiny_store, checkpoin
         assert support.outside_share >= 0.5
         kept = tracker._without_support(strong, support)
         assert len(strong) - len(kept) >= 0.95 * len(floor)  # the floor is dropped
+
+
+@pytest.mark.parametrize("distance", ["surface", "points"])
+def test_the_keyframe_energy_uses_the_spacing_of_the_model_it_meets(
+    tiny_store, checkpoints, distance
+):
+    """Every keyframe energy of a video is measured against the part's current model, with
+    that model's own point spacing (``surface``; recomputed here) or none (``points``): the
+    spacing kept per model follows every model change (fusion at each keyframe)."""
+    import ppf_tracker.tracker as tracker_module
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.keyframes import sample_spacing
+
+    calls = []
+    real = tracker_module.keyframe_energy
+
+    def spy(predicted, observed, tree=None, spacing=None):
+        expected = sample_spacing(predicted) if distance == "surface" else None
+        calls.append((len(predicted), expected, spacing))
+        return real(predicted, observed, tree, spacing)
+
+    store = open_store(tiny_store)
+    tracker = PpfTracker(checkpoints=str(checkpoints))
+    tracker.config = tracker.config.with_keyframes(distance=distance)
+    tracker_module.keyframe_energy = spy
+    try:
+        for meta in store.videos("test"):
+            assert run_episode(tracker, store, meta.video_id).failure is None
+    finally:
+        tracker_module.keyframe_energy = real
+    assert calls and len({n for n, *_ in calls}) > 1  # the models grew
+    for _, expected, spacing in calls:
+        if expected is None:
+            assert spacing is None
+        else:
+            np.testing.assert_array_equal(spacing, expected)
