@@ -21,8 +21,9 @@ literally, the rule then took no keyframe after frame 0 on any drawer or dishwas
 on eyeglasses (model points 1 mm apart) it took nearly every frame. So each observed point's
 distance is taken less the spacing of the model point it meets (that point's distance to its
 nearest other model point, clipped at 0): about the distance to the surface the samples stand
-for. A dense model (the canonical control's) has a spacing of a millimetre or two, and the rule
-is the paper's there.
+for. On a dense model (eyeglasses', 1 mm) that changes the energy by a millimetre. The canonical
+control's part clouds (1024 points a part) are as sparse on large parts (drawer body 24 mm,
+dishwasher 17-26 mm, median spacing on validation videos), so it applies to them as well.
 
 Why directed (observed to model) and not symmetric: the symmetric sum also counts model points
 that this view does not see, so ``E`` grows with the model's size and with every change of view;
