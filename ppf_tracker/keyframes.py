@@ -79,7 +79,7 @@ def grown_spacing(before: np.ndarray, points: np.ndarray, tree: cKDTree) -> np.n
     Returns:
         (M,) the same values as ``sample_spacing(points)``: an old point's nearest other point
         is its old one or an added point; only the added points are searched in the whole
-        model (a fused model of 4000 points took 7 ms to search whole, measured).
+        model (4000 points of which 100 added: 2.45 ms against 3.25 searched whole, measured).
     """
     n = len(before)
     added = points[n:]
