@@ -30,6 +30,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from geometry.rigid import apply, invert
+from ppf_tracker.keyframes import sample_spacing
 from ppf_tracker.kinematics import JointConstraint, constraint_residuals, turn_axis_rows
 from ppf_tracker.lie import se3_exp, se3_log, skew
 
@@ -123,9 +124,8 @@ def fuse_model(
     room = max_points - len(model.points)
     if len(new) < 2 or room <= 0:
         return model
-    spacing, _ = cKDTree(new).query(new, k=[2])
     gap, _ = model.tree.query(new)
-    new = new[gap > spacing_factor * float(np.mean(spacing))]
+    new = new[gap > spacing_factor * float(np.mean(sample_spacing(new)))]
     if len(new) == 0:
         return model
     if len(new) > room:
