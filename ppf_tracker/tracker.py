@@ -205,10 +205,10 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   "PPF-Tracker"). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
     #   9.05 degrees at frame 0 only), so it is off there; PM-Videos' crops hold no support.
     #   The keyframe energy to the model's surface (``KeyframeConfig.distance``, the default
-    #   elsewhere) made the links take a keyframe at nearly every frame (their first models
-    #   hold 14-180 points) and took the mean over links from 16.75 to 23.12 degrees (those
-    #   10 videos, sampling seeds 0-2; worse in 20 of the 30 runs), so the robot keeps the
-    #   distance to the nearest model point.
+    #   elsewhere) made the links take a keyframe at 75 of 99 frames on average (seeds 1
+    #   and 2; their first models hold 1-178 points) and took the mean over links from
+    #   16.75 to 23.12 degrees (those 10 videos, sampling seeds 0-2; worse in 20 of the 30
+    #   runs), so the robot keeps the distance to the nearest model point.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
