@@ -33,6 +33,7 @@ on PM-Videos laptops it never fell below 1 cm, and no keyframe was ever taken (m
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -49,6 +50,9 @@ class KeyframeConfig:
             ``fixed`` (every ``interval`` tracked frames) or ``dynamic`` (energy below ``phi``).
         interval: frames between keyframes in ``fixed`` mode.
         phi_m: the dynamic threshold on the energy, metres.
+        min_interval_s: in ``dynamic`` mode, the least time from a part's keyframe to its next,
+            seconds of the frames' timestamps (0: any frame may be one, the paper's rule; see
+            the module docstring). Without timestamps there is no minimum.
         distance: ``surface`` (each distance less the spacing of the model point it meets, see
             the module docstring) or ``points`` (the distance to the nearest model point).
     """
@@ -57,6 +61,7 @@ class KeyframeConfig:
     interval: int = 15
     phi_m: float = 0.01
     distance: Literal["surface", "points"] = "surface"
+    min_interval_s: float = 1.0 / 3.0
 
 
 def sample_spacing(points: np.ndarray, tree: cKDTree | None = None) -> np.ndarray:
@@ -111,10 +116,23 @@ def keyframe_energy(
     return float(dist.sum() + dist.max()) / len(observed)
 
 
-def is_new_keyframe(cfg: KeyframeConfig, frames_since_keyframe: int, energy: float) -> bool:
-    """The policy's decision for one part at one frame (``frames_since_keyframe`` >= 1)."""
+def needs_energy(cfg: KeyframeConfig, seconds_since_keyframe: float) -> bool:
+    """Whether :func:`is_new_keyframe` reads the energy at this frame (only the dynamic rule
+    does, and only once ``min_interval_s`` has passed; timestamps a frame period apart are
+    compared with a microsecond's tolerance for their rounding)."""
+    return cfg.mode == "dynamic" and seconds_since_keyframe >= cfg.min_interval_s - 1e-6
+
+
+def is_new_keyframe(
+    cfg: KeyframeConfig,
+    frames_since_keyframe: int,
+    energy: float,
+    seconds_since_keyframe: float = math.inf,
+) -> bool:
+    """The policy's decision for one part at one frame (``frames_since_keyframe`` >= 1;
+    ``seconds_since_keyframe``: the time since the part's keyframe, inf when not known)."""
     if cfg.mode == "none":
         return True
     if cfg.mode == "fixed":
         return frames_since_keyframe >= cfg.interval
-    return energy < cfg.phi_m
+    return needs_energy(cfg, seconds_since_keyframe) and energy < cfg.phi_m

@@ -48,6 +48,7 @@ from ppf_tracker.keyframes import (
     grown_spacing,
     is_new_keyframe,
     keyframe_energy,
+    needs_energy,
     sample_spacing,
 )
 from ppf_tracker.kinematics import Joint, joint_constraints
@@ -209,10 +210,13 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   and 2; their first models hold 1-178 points) and took the mean over links from
     #   16.75 to 23.12 degrees (those 10 videos, sampling seeds 0-2; worse in 20 of the 30
     #   runs), so the robot keeps the distance to the nearest model point.
+    #   Keyframes at least a third of a second apart (``KeyframeConfig.min_interval_s``, the
+    #   default elsewhere) took the mean over links from 16.75 to 17.37 degrees (the same 30
+    #   runs; per seed -0.20, +1.44, +0.62), so the robot keeps the paper's rule there.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
-        "keyframes": {"distance": "points"},
+        "keyframes": {"distance": "points", "min_interval_s": 0.0},
     },
 }
 """Settings per dataset that differ from :class:`TrackerConfig`'s defaults (PM-Videos')."""
@@ -296,6 +300,7 @@ class PPFTracker:
         self._keyframes = self._poses.copy()
         self._before: np.ndarray | None = None  # the estimates of the frame before the last
         self._since = np.zeros(self._n_parts, np.int64)
+        self._keyframe_times = np.full(self._n_parts, np.nan if timestamp is None else timestamp)
         self._constraints = joint_constraints(list(joints), self._poses)
         self._intrinsics = intrinsics
         self._search_joints = _searchable_joints(list(joints))
@@ -378,6 +383,7 @@ class PPFTracker:
             self._keyframes = self._poses.copy()
             self._before = None
             self._since[:] = 0
+            self._keyframe_times[:] = np.nan if timestamp is None else timestamp
             self._time = timestamp if timestamp is not None else self._time
             for k in range(self._n_parts):
                 self.keyframe_log[k].append(self._frame)
@@ -455,7 +461,7 @@ class PPFTracker:
         reanchored = self.cfg.reanchor_frames > 0 and not self._fixed_models
         if reanchored and self._frame <= self.cfg.reanchor_frames:
             self._reanchor(votes, voted=np.unique(pairs.part))
-        self._update_keyframes(observed)
+        self._update_keyframes(observed, timestamp)
         return self._poses.copy(), self._extents.copy()
 
     def _reanchor(self, votes: np.ndarray, voted: np.ndarray) -> None:
@@ -649,20 +655,27 @@ class PPFTracker:
         )
         return key @ increment
 
-    def _update_keyframes(self, observed: list[np.ndarray]) -> None:
+    def _seconds_since_keyframe(self, k: int, timestamp: float | None) -> float:
+        """Seconds from part k's keyframe to this frame; inf where either time is unknown."""
+        if timestamp is None or np.isnan(self._keyframe_times[k]):
+            return float("inf")
+        return float(timestamp) - float(self._keyframe_times[k])
+
+    def _update_keyframes(self, observed: list[np.ndarray], timestamp: float | None) -> None:
         self._since += 1
         for k in range(self._n_parts):
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
+            elapsed = self._seconds_since_keyframe(k, timestamp)
             with self.clock("keyframe_energy"):
                 local = apply(invert(self._poses[k]), observed[k])  # in the part frame
                 model = self._models[k]
                 energy = (
                     keyframe_energy(model.points, local, model.tree, self._spacings[k])
-                    if self.cfg.keyframes.mode == "dynamic"
-                    else 0.0
+                    if needs_energy(self.cfg.keyframes, elapsed)
+                    else float("inf")
                 )
-            if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy):
+            if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy, elapsed):
                 self._keyframes[k] = self._poses[k]
                 with self.clock("model_fusion"):
                     if self._fixed_models:
@@ -672,6 +685,7 @@ class PPFTracker:
                     else:
                         self._set_model(k, observed[k])
                 self._since[k] = 0
+                self._keyframe_times[k] = np.nan if timestamp is None else timestamp
                 self.keyframe_log[k].append(self._frame)
 
 

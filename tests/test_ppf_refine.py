@@ -12,6 +12,7 @@ from ppf_tracker.keyframes import (
     grown_spacing,
     is_new_keyframe,
     keyframe_energy,
+    needs_energy,
     sample_spacing,
 )
 from ppf_tracker.kinematics import AXIS_SPAN_M, Joint, constraint_residuals, joint_constraints
@@ -154,6 +155,15 @@ def test_keyframe_energy_and_policies() -> None:
     fixed = KeyframeConfig(mode="fixed", interval=15)
     assert [is_new_keyframe(fixed, n, 0.0) for n in (1, 14, 15)] == [False, False, True]
     assert is_new_keyframe(KeyframeConfig(mode="none"), 1, far)
+    # dynamic keyframes at least a third of a second apart (the default), at 15 frames/s
+    spaced = KeyframeConfig(min_interval_s=1 / 3)
+    times = [(t - 1) / 15 - (t0 - 1) / 15 for t0 in (1, 3, 7) for t in (t0 + 4, t0 + 5)]
+    assert [is_new_keyframe(spaced, 5, near, s) for s in times] == [False, True] * 3
+    assert not is_new_keyframe(spaced, 9, far, 1.0)
+    assert is_new_keyframe(spaced, 1, near)  # no timestamps: no minimum
+    assert [needs_energy(spaced, s) for s in (0.3, 0.4)] == [False, True]
+    assert is_new_keyframe(KeyframeConfig(min_interval_s=0.0), 1, near, 0.0)  # the paper's rule
+    assert not needs_energy(fixed, 1.0)
 
 
 def test_the_surface_energy_takes_a_sparse_model_on_its_surface_and_not_off_it() -> None:

@@ -5,6 +5,7 @@ part whose geometry cannot place it."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ppf_tracker.lie import so3_exp
 from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, sigma_weights
@@ -123,6 +124,8 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     assert robot.level_root == "every" and ablation.for_dataset("reart_videos").level_root == "off"
     assert robot.keyframes.mode == "none" and robot.keyframes.distance == "points"
     assert ablation.for_dataset("reart_videos").keyframes.distance == "surface"
+    assert robot.keyframes.min_interval_s == 0.0
+    assert ablation.for_dataset("reart_videos").keyframes.min_interval_s == pytest.approx(1 / 3)
     assert ablation.for_dataset("pm_videos") == ablation
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s is None
 

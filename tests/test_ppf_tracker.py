@@ -409,3 +409,24 @@ def test_the_keyframe_energy_uses_the_spacing_of_the_model_it_meets(
             assert spacing is None
         else:
             np.testing.assert_array_equal(spacing, expected)
+
+
+def test_the_dynamic_rule_keeps_each_keyframe_for_its_least_interval(tiny_store, checkpoints):
+    """``KeyframeConfig.min_interval_s``: no two keyframes of a part closer in time than that,
+    where the paper's rule (0) takes some that close; the timestamps are the store's."""
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+
+    store = open_store(tiny_store)
+    gaps = {}
+    for least in (0.0, 0.25):
+        tracker = PpfTracker(checkpoints=str(checkpoints))
+        tracker.config = tracker.config.with_keyframes(min_interval_s=least)
+        gaps[least] = []
+        for meta in store.videos("test"):
+            assert run_episode(tracker, store, meta.video_id).failure is None
+            stamps = store.read(meta.video_id, "obs/timestamps")
+            for log in tracker._tracker.keyframe_log:
+                gaps[least] += list(np.diff(stamps[log]))
+    assert gaps[0.0] and min(gaps[0.0]) < 0.25
+    assert gaps[0.25] and min(gaps[0.25]) >= 0.25 - 1e-6
