@@ -25,6 +25,14 @@ for. On a dense model (eyeglasses', 1 mm) that changes the energy by a millimetr
 control's part clouds (1024 points a part) are as sparse on large parts (drawer body 24 mm,
 dishwasher 17-26 mm, median spacing on validation videos), so it applies to them as well.
 
+At least a third of a second between a part's keyframes (``KeyframeConfig.min_interval_s``;
+the paper states no minimum): with the surface distance the rule took nearly every frame on
+PM-Videos, so each frame's small error became the next reference and the model grew with it, as
+with no keyframes at all. Keeping a reference for at least 1/3 s (5 frames at 15 frames/s, 2 at
+stride 4) keeps the energy test and lets the pose be voted against an older, settled reference
+(the figures that chose it: README "PPF-Tracker"). A time rather than a frame count, so that a
+strided video keeps a reference for as long. The robot keeps the paper's rule.
+
 Why directed (observed to model) and not symmetric: the symmetric sum also counts model points
 that this view does not see, so ``E`` grows with the model's size and with every change of view;
 on PM-Videos laptops it never fell below 1 cm, and no keyframe was ever taken (measured on a
