@@ -6,11 +6,16 @@ built once: a frame moves the rays into each mesh's frame instead of moving the 
 camera frame, so no bounding-volume hierarchy is rebuilt per frame (on the robot arm's 135k
 triangles the rebuild took about 85 ms of a 107 ms cast, measured). A rigid motion keeps the
 ray parameter, so ``t_hit`` in the mesh's frame is still the camera's z-depth. Each mesh's rays
-are only those inside its own projected bounding rectangle (casting costs about 80 ns per ray
-on one core, hit or miss, so casting all 307k pixels would dominate the frame), the rectangle
-from the projection of its convex hull's vertices (the extremes of a projection are at hull
-vertices). The support (a table top or the floor) is a rectangle in the world plane z = 0,
-intersected analytically with every ray.
+are only those inside its own projected bounding rectangle (casting all 307k pixels would
+dominate the frame), the rectangle from the projection of its convex hull's vertices (the
+extremes of a projection are at hull vertices). On one core a hit costs 107-332 ns and a miss
+inside the rectangle 39-136 ns (100 frames each of a ReArt-Videos drawer, a PM-Videos laptop
+and the Panda, in that order of cost; a 2-core AMD EPYC, 2026-12-17). Because the misses are
+cheap, casting only the rays inside a box around each mesh, projected, row by row, spared a
+third of the drawer's rays but made the drawer's, the laptop's and the Panda's renders 18-19%
+slower: building the runs and gathering their rays cost more than the misses. The support (a
+table top or the floor) is a rectangle in the world plane z = 0, intersected analytically with
+every ray.
 """
 
 from __future__ import annotations
