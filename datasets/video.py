@@ -16,7 +16,7 @@ from datasets.distractors import make_distractors
 from datasets.kinematics import SapienKinematics
 from datasets.part_frames import compute_part_frames
 from datasets.partnet_loader import ArticulatedObject, load_partnet, load_urdf
-from datasets.render.raycast import RaycastRenderer, SupportRect, hull_vertices
+from datasets.render.raycast import RaycastRenderer, SupportRect
 from datasets.sampling import CANONICAL_POINTS, sample_object_points, surface_points
 from datasets.sensor_noise import apply_sensor_noise
 from datasets.store import DEPTH_UNIT_M, write_video
@@ -87,15 +87,18 @@ def _world_vertices_extremes(
     """Min and max (3,) of every part vertex over all frames, world frame.
 
     Only the vertices of each part's convex hull (``hulls``, (H_k, 3) link frame,
-    :func:`datasets.render.raycast.hull_vertices`) are moved: the extremes of a mesh in any
+    :attr:`datasets.render.base.MeshArrays.hull`) are moved: the extremes of a mesh in any
     direction are those of its hull (a robot link's 20k vertices have a few hundred on it).
     """
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for k, v in enumerate(hulls):
-        world = np.einsum("tij,vj->tvi", world_from_links[:, k, :3, :3], v)
-        world += world_from_links[:, k, None, :3, 3]
-        lo = np.minimum(lo, world.min(axis=(0, 1)))
-        hi = np.maximum(hi, world.max(axis=(0, 1)))
+        rot, shift = world_from_links[:, k, :3, :3], world_from_links[:, k, :3, 3]
+        for i in range(3):  # one world axis at a time: (T, H) products, not an (T, H, 3) einsum
+            world = rot[:, i, 0, None] * v[:, 0]
+            world += rot[:, i, 1, None] * v[:, 1]
+            world += rot[:, i, 2, None] * v[:, 2]
+            world += shift[:, i, None]
+            lo[i], hi[i] = min(lo[i], world.min()), max(hi[i], world.max())
     return lo, hi
 
 
@@ -216,7 +219,7 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
     frames = compute_part_frames(obj, kin.link_poses(obj.rest_qpos))
     canonical = canonical_points(obj, frames.link_from_part)
     world_from_object = object_placement(cfg.trajectory, rng)
-    hulls = [hull_vertices(p.mesh.vertices) for p in obj.parts]
+    hulls = [p.mesh.hull for p in obj.parts]
     lo, _ = _world_vertices_extremes(hulls, world_from_object @ object_from_links)
     world_from_object[2, 3] -= lo[2]  # stand on the support over the whole video
     world_from_links = world_from_object @ object_from_links

@@ -78,3 +78,15 @@ def test_windowed_cast_equals_a_full_cast_with_occlusion():
     both = (ids >= 0) & agree
     np.testing.assert_allclose(out.depth[both], hits["t_hit"].numpy()[both], atol=1e-5)
     assert {0, 1, 2} <= set(np.unique(out.part_id))
+
+
+def test_a_mesh_hull_is_its_convex_hull_vertices_computed_once():
+    sphere = trimesh.creation.icosphere(subdivisions=2)  # 162 vertices, all on the hull
+    inside = np.random.default_rng(0).uniform(-0.3, 0.3, (50, 3))  # well inside the unit sphere
+    mesh = MeshArrays(np.vstack([sphere.vertices, inside]), np.asarray(sphere.faces, np.int32))
+    hull = mesh.hull
+    assert hull.shape == (len(sphere.vertices), 3)
+    np.testing.assert_allclose(np.linalg.norm(hull, axis=1), 1.0)
+    assert mesh.hull is hull  # cached: the robot's meshes serve every video of a worker
+    small = _box((0.1, 0.2, 0.3))  # 8 vertices: a small mesh keeps all of them
+    np.testing.assert_array_equal(small.hull, small.vertices)

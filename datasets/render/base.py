@@ -7,10 +7,12 @@ pose and the link poses of that frame.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from geometry.camera import Intrinsics
 
@@ -24,6 +26,19 @@ class MeshArrays:
 
     vertices: np.ndarray
     faces: np.ndarray
+
+    @functools.cached_property
+    def hull(self) -> np.ndarray:
+        """(H, 3) the vertices of the convex hull, computed once per mesh (a robot's meshes
+        serve every video of a worker); all of them for a small mesh (64 or fewer) or a
+        degenerate one (flat), whose hull qhull cannot build."""
+        vertices = np.asarray(self.vertices, np.float64)
+        if len(vertices) <= 64:
+            return vertices
+        try:
+            return vertices[ConvexHull(vertices).vertices]
+        except QhullError:
+            return vertices
 
 
 @dataclass(frozen=True, eq=False)

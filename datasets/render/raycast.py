@@ -24,7 +24,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial import ConvexHull, QhullError
 
 from datasets.render.base import BACKGROUND, MeshArrays, RenderOutput
 from geometry.camera import Intrinsics
@@ -107,7 +106,7 @@ class RaycastRenderer:
         self._threads = threads
         self._rays = pixel_rays(intrinsics)
         self._scenes = [self._scene(mesh) for mesh in self._meshes]
-        self._hulls = [hull_vertices(mesh.vertices) for mesh in self._meshes]
+        self._hulls = [mesh.hull for mesh in self._meshes]
 
     def _scene(self, mesh: MeshArrays) -> o3d.t.geometry.RaycastingScene:
         scene = o3d.t.geometry.RaycastingScene(nthreads=self._threads)
@@ -165,15 +164,3 @@ class RaycastRenderer:
         part_id[far] = BACKGROUND
         depth[far] = 0.0
         return RenderOutput(depth=depth, part_id=part_id)
-
-
-def hull_vertices(vertices: np.ndarray) -> np.ndarray:
-    """(H, 3) the vertices of the convex hull of (V, 3) vertices; all of them for a small mesh
-    (64 or fewer) or a degenerate one (flat), whose hull qhull cannot build."""
-    vertices = np.asarray(vertices, np.float64)
-    if len(vertices) <= 64:
-        return vertices
-    try:
-        return vertices[ConvexHull(vertices).vertices]
-    except QhullError:
-        return vertices
