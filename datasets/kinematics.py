@@ -82,10 +82,11 @@ class SapienKinematics:
         """
         full = np.concatenate([np.asarray(qpos, dtype=np.float64), self._held])
         self._art.set_qpos(full.astype(np.float32)[self._perm])
-        out = np.empty((len(self._part_links), 4, 4))
-        for k, link in enumerate(self._part_links):
-            m = link.entity_pose.to_transformation_matrix().astype(np.float64)
-            out[k] = make_pose(orthonormalise(m[:3, :3]), m[:3, 3])
+        m = np.stack([link.entity_pose.to_transformation_matrix() for link in self._part_links])
+        out = np.zeros((len(m), 4, 4))
+        out[:, :3, :3] = orthonormalise(m[:, :3, :3])  # all links in one call
+        out[:, :3, 3] = m[:, :3, 3]
+        out[:, 3, 3] = 1.0
         return out if self._canonical is None else self._canonical @ out
 
     def trajectory_link_poses(self, qpos: np.ndarray) -> np.ndarray:

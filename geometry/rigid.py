@@ -43,5 +43,6 @@ def apply(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def orthonormalise(rotation: np.ndarray) -> np.ndarray:
-    """The nearest rotation matrix (float64) to a near-rotation, e.g. a float32 one."""
+    """The nearest rotation matrix (float64) to a near-rotation, e.g. a float32 one; (3, 3), or
+    (N, 3, 3) for N of them."""
     return Rotation.from_matrix(np.asarray(rotation, np.float64)).as_matrix()
