@@ -667,20 +667,20 @@ class PPFTracker:
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
             elapsed = self._seconds_since_keyframe(k, timestamp)
-            with self.clock("keyframe_energy"):
-                local = apply(invert(self._poses[k]), observed[k])  # in the part frame
-                model = self._models[k]
-                energy = (
-                    keyframe_energy(model.points, local, model.tree, self._spacings[k])
-                    if needs_energy(self.cfg.keyframes, elapsed)
-                    else float("inf")
-                )
+            local, energy = None, float("inf")  # the observation in the part frame, if needed
+            if needs_energy(self.cfg.keyframes, elapsed):
+                with self.clock("keyframe_energy"):
+                    local = apply(invert(self._poses[k]), observed[k])
+                    model = self._models[k]
+                    energy = keyframe_energy(model.points, local, model.tree, self._spacings[k])
             if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy, elapsed):
                 self._keyframes[k] = self._poses[k]
                 with self.clock("model_fusion"):
                     if self._fixed_models:
                         pass  # the canonical model is the part's shape: nothing to add
                     elif self.cfg.model_update == "fuse":
+                        if local is None:  # a fixed or kf-none keyframe: no energy was read
+                            local = apply(invert(self._poses[k]), observed[k])
                         self._fuse_model(k, local)
                     else:
                         self._set_model(k, observed[k])
