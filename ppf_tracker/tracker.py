@@ -51,7 +51,7 @@ from ppf_tracker.keyframes import (
     needs_energy,
     sample_spacing,
 )
-from ppf_tracker.kinematics import Joint, joint_constraints
+from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
 from ppf_tracker.lie import extrapolate_pose, rotation_angle_deg
 from ppf_tracker.refine import (
     PartModel,
@@ -100,6 +100,18 @@ class TrackerConfig:
             outside every part's box: a wrong plane here costs a tilt, not a part's points.
         restart_from_votes: also refine from the votes and keep the result of lower energy (on
             those videos: better means at stride 4, more lost parts at stride 1; off).
+        takeover_deg, takeover_frames: a part whose vote has been more than ``takeover_deg``
+            degrees (rotation) from its refined pose for ``takeover_frames`` frames in a row,
+            the same way each time (the offset between vote and refined pose moved by less
+            than half of ``takeover_deg`` from one frame to the next), is taken to be lost: its
+            pose becomes the vote (only that part moves; the joints bring its neighbours along
+            in the next frames' refinements), its model is rebuilt from the frame's
+            observation at that pose and the frame is its keyframe (None: off). The
+            refinement alone cannot leave a wrong pose once the part's model has been fused
+            there: the geometry then agrees with the wrong pose and the vote's Cauchy weight
+            discounts a far vote. A vote that breaks a joint of the part (with its neighbours
+            where they are, a joint point more than ``takeover_joint_m`` off, root mean square)
+            is not taken: a drawer's steady wrong vote turns it in its cabinet.
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points of one observation in a part model (the first
@@ -134,6 +146,9 @@ class TrackerConfig:
     align_iterations: int = 30
     align_gate_deg: float = 20.0
     restart_from_votes: bool = False
+    takeover_deg: float | None = None
+    takeover_frames: int = 5
+    takeover_joint_m: float = 0.01
     remove_support: bool = False
     remove_min_share: float = 0.5
     level_root: Literal["off", "first", "every"] = "off"
@@ -311,6 +326,9 @@ class PPFTracker:
         }
         self.relocalise_log: list[tuple[int, int]] = []  # (frame, part) of every re-localisation
         self._vote_offsets: list[list[np.ndarray]] = [[] for _ in range(self._n_parts)]
+        self._disagreed = np.zeros(self._n_parts, np.int64)  # frames in a row (takeover_deg)
+        self._last_offset: list[np.ndarray | None] = [None] * self._n_parts
+        self.takeover_log: list[tuple[int, int]] = []  # (frame, part) of every takeover
         self._time = timestamp
         points = self._without_support(points, support)
         cloud, _, mask = self._encode(points)
@@ -454,6 +472,8 @@ class PPFTracker:
                 from_votes, energy_votes = refine(votes)
                 if energy_votes < energy:
                     self._poses = from_votes
+        if self.cfg.takeover_deg is not None:
+            self._take_over(votes, np.unique(pairs.part), observed, timestamp)
         searched = self.cfg.relocalise.enabled and self._intrinsics is not None
         if searched and depth is not None and object_mask is not None:
             with clock("relocalise"):
@@ -463,6 +483,52 @@ class PPFTracker:
             self._reanchor(votes, voted=np.unique(pairs.part))
         self._update_keyframes(observed, timestamp)
         return self._poses.copy(), self._extents.copy()
+
+    def _take_over(
+        self,
+        votes: np.ndarray,
+        voted: np.ndarray,
+        observed: list[np.ndarray],
+        timestamp: float | None,
+    ) -> None:
+        """Give a lost part its vote (``TrackerConfig.takeover_deg``): the pose, a model
+        rebuilt from its ``observed`` points there, and a keyframe. Only the part moves (each
+        part has its own vote); the kinematic term reconciles its neighbours next frame."""
+        limit = self.cfg.takeover_deg
+        for k in range(self._n_parts):
+            offset = votes[k] @ invert(self._poses[k])  # camera_from_camera, vote from refined
+            if k not in voted or rotation_angle_deg(offset, np.eye(4)) <= limit:
+                self._disagreed[k], self._last_offset[k] = 0, None
+                continue
+            last = self._last_offset[k]
+            steady = last is not None and rotation_angle_deg(offset, last) < limit / 2
+            self._disagreed[k] = self._disagreed[k] + 1 if steady else 1
+            self._last_offset[k] = offset
+            if self._disagreed[k] < self.cfg.takeover_frames or not self._fits_joints(k, votes[k]):
+                continue
+            self._poses[k] = votes[k]
+            if self._before is not None:
+                self._before[k] = votes[k]
+            if len(observed[k]) >= self.cfg.min_part_points and not self._fixed_models:
+                self._set_model(k, observed[k])
+            self._keyframes[k] = votes[k]
+            self._since[k] = -1  # _update_keyframes counts this frame
+            self._keyframe_times[k] = np.nan if timestamp is None else timestamp
+            self._disagreed[k], self._last_offset[k] = 0, None
+            self.keyframe_log[k].append(self._frame)
+            self.takeover_log.append((self._frame, k))
+
+    def _fits_joints(self, k: int, pose: np.ndarray) -> bool:
+        """Part k at ``pose`` (4, 4) keeps every joint it is in within ``takeover_joint_m``
+        (root mean square over the joint's points; the other parts at their estimates)."""
+        poses = self._poses.copy()
+        poses[k] = pose
+        for c in self._constraints:
+            if k in (c.joint.parent, c.joint.child):
+                r = constraint_residuals(c, poses)
+                if np.sqrt(np.mean(np.sum(r**2, axis=-1))) > self.cfg.takeover_joint_m:
+                    return False
+        return True
 
     def _reanchor(self, votes: np.ndarray, voted: np.ndarray) -> None:
         """Collect each voted part's centre vote in its own (refined) frame; at frame

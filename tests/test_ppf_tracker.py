@@ -430,3 +430,61 @@ def test_the_dynamic_rule_keeps_each_keyframe_for_its_least_interval(tiny_store,
                 gaps[least] += list(np.diff(stamps[log]))
     assert gaps[0.0] and min(gaps[0.0]) < 0.25
     assert gaps[0.25] and min(gaps[0.25]) >= 0.25 - 1e-6
+
+
+@pytest.mark.parametrize(
+    ("steady", "joint_m", "taken"),
+    [(True, np.inf, True), (False, np.inf, False), (True, 0.01, False)],
+)
+def test_a_part_whose_vote_disagrees_the_same_way_for_frames_takes_the_vote(
+    tiny_store, checkpoints, monkeypatch, steady, joint_m, taken
+):
+    """``takeover_deg``: part 0's votes are turned 40 degrees from the tracker's estimate, the
+    same way every frame (steady) or about a new axis every frame. A steady disagreement makes
+    the part take its vote at exactly the ``takeover_frames``-th frame (pose and keyframe);
+    an unsteady one never does, nor a steady one that breaks the part's joints by more than
+    ``takeover_joint_m`` (a 40-degree turn of the root breaks them)."""
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.tracker import PPFTracker
+
+    real_vote, real_take = PPFTracker._vote, PPFTracker._take_over
+    seen = []
+
+    def turned_vote(self, k, *args):
+        vote = real_vote(self, k, *args)
+        if k != 0:
+            return vote
+        axis = [0.0, 0.0, 1.0] if steady else np.eye(3)[self._frame % 3]
+        turn = np.eye(4)
+        turn[:3, :3] = Rotation.from_rotvec(np.deg2rad(40) * np.asarray(axis)).as_matrix()
+        centre = self._poses[0][:3, 3]
+        turn[:3, 3] = centre - turn[:3, :3] @ centre  # about the part's centre
+        return turn @ self._poses[0]
+
+    def spy(self, votes, *args):
+        before = len(self.takeover_log)
+        real_take(self, votes, *args)
+        for frame, k in self.takeover_log[before:]:
+            at_vote = np.allclose(self._poses[k], votes[k])
+            seen.append((frame, k, at_vote, np.allclose(self._keyframes[k], votes[k])))
+
+    store = open_store(tiny_store)
+    meta = store.videos("test")[0]
+    tracker = PpfTracker(checkpoints=str(checkpoints))
+    tracker.config = dataclasses.replace(
+        tracker.config, takeover_deg=15.0, takeover_frames=3, takeover_joint_m=joint_m
+    )
+    monkeypatch.setattr(PPFTracker, "_vote", turned_vote)
+    monkeypatch.setattr(PPFTracker, "_take_over", spy)
+    assert run_episode(tracker, store, meta.video_id).failure is None
+    if not taken:
+        assert seen == []
+        return
+    assert meta.n_frames > 4 and seen, "a steady 40-degree disagreement was never taken over"
+    assert seen[0] == (3, 0, True, True)
+    assert {k for _, k, *_ in seen} == {0}  # the other parts' votes are their own
