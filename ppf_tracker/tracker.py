@@ -111,7 +111,8 @@ class TrackerConfig:
             there: the geometry then agrees with the wrong pose and the vote's Cauchy weight
             discounts a far vote. A vote that breaks a joint of the part (with its neighbours
             where they are, a joint point more than ``takeover_joint_m`` off, root mean square)
-            is not taken: a drawer's steady wrong vote turns it in its cabinet.
+            is not taken: a drawer's steady wrong vote turns it in its cabinet. Off: with the
+            vote's wider Cauchy weight it changed little (README "PPF-Tracker").
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points of one observation in a part model (the first
@@ -205,9 +206,23 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   and scissors but rose for drawers, and eyeglasses and scissors each lost a part in 2
     #   of 12 videos instead of 1; on the robot's 10 the mean over links rose from 14.5 to
     #   16.0 degrees; both keep it off.
+    # - The vote term's Cauchy scale 2 instead of 1 (``RefineConfig.vote_cauchy``) on
+    #   ReArt-Videos and RobotArm-Videos: the vote's weight halves at 6 degrees from the refined
+    #   pose instead of 3, so a pose that drifted while its model was fused there is pulled
+    #   back by votes that disagree with it. ReArt-Videos (60 validation
+    #   videos, stores of seeds 0-2), mean over categories 5.13 -> 4.43 degrees at stride 1
+    #   (2 videos lost either way), 6.18 -> 5.19 at stride 4 (lost 7 -> 6); 3 gave 4.62 (lost
+    #   5) and 5.24. The robot (those 10 videos): mean over links 14.52 -> 12.33 at stride 1,
+    #   27.64 -> 22.16 at stride 4 (base 1.27 -> 1.31 and 1.89 -> 2.18). PM-Videos (60 videos)
+    #   keeps 1: the eyeglasses rose from 7.04 to 9.62, the mean over categories 3.69 -> 3.89
+    #   (README "PPF-Tracker" has the table).
     "reart_videos": {
         "tracker": {"velocity": 0.0, "reanchor_frames": 10},
-        "refine": {"kin_sigma_m": 0.004, "root_motion_deg_per_s": None},
+        "refine": {
+            "kin_sigma_m": 0.004,
+            "root_motion_deg_per_s": None,
+            "vote_cauchy": 2.0,
+        },
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
@@ -230,7 +245,11 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   runs; per seed -0.20, +1.44, +0.62), so the robot keeps the paper's rule there.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
-        "refine": {"root_motion_deg_per_s": 3.0, "root_motion_m_per_s": 0.03},
+        "refine": {
+            "root_motion_deg_per_s": 3.0,
+            "root_motion_m_per_s": 0.03,
+            "vote_cauchy": 2.0,
+        },
         "keyframes": {"distance": "points", "min_interval_s": 0.0},
     },
 }
