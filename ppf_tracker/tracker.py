@@ -209,13 +209,13 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # - The vote term's Cauchy scale 2 instead of 1 (``RefineConfig.vote_cauchy``) on
     #   ReArt-Videos and RobotArm-Videos: the vote's weight halves at 6 degrees from the refined
     #   pose instead of 3, so a pose that drifted while its model was fused there is pulled
-    #   back by votes that disagree with it. ReArt-Videos (60 validation
-    #   videos, stores of seeds 0-2), mean over categories 5.13 -> 4.43 degrees at stride 1
-    #   (2 videos lost either way), 6.18 -> 5.19 at stride 4 (lost 7 -> 6); 3 gave 4.62 (lost
-    #   5) and 5.24. The robot (those 10 videos): mean over links 14.52 -> 12.33 at stride 1,
-    #   27.64 -> 22.16 at stride 4 (base 1.27 -> 1.31 and 1.89 -> 2.18). PM-Videos (60 videos)
-    #   keeps 1: the eyeglasses rose from 7.04 to 9.62, the mean over categories 3.69 -> 3.89
-    #   (README "PPF-Tracker" has the table).
+    #   back by votes that disagree with it. ReArt-Videos (60 validation videos, stores of
+    #   seeds 0-2), mean over categories 5.13 -> 4.43 degrees at stride 1 (2 videos lost either
+    #   way), 6.18 -> 5.19 at stride 4 (lost 7 -> 6); 3 gave 4.62 (lost 5) and 5.24. The robot
+    #   (the 10 videos of a seed-1 store's test split): mean over links 14.52 -> 12.33 at
+    #   stride 1, 27.64 -> 22.16 at stride 4 (base 1.27 -> 1.31 and 1.89 -> 2.18). PM-Videos
+    #   (60 videos) keeps 1: the eyeglasses rose from 7.04 to 9.62, the mean over categories
+    #   3.69 -> 3.89 (README "PPF-Tracker" has the table).
     "reart_videos": {
         "tracker": {"velocity": 0.0, "reanchor_frames": 10},
         "refine": {
