@@ -235,6 +235,8 @@ class Store:
             arr = self._root[f"videos/{video_id}/{name}"]
             if frames is None:
                 data = arr[...]
+            elif (run := _as_slice(frames)) is not None:
+                data = arr[run]
             else:
                 data = arr.get_orthogonal_selection((np.asarray(frames, dtype=np.int64),))
         except Exception as exc:  # zarr and its codecs raise many types for damaged chunks
@@ -266,6 +268,20 @@ class Store:
         """(H, W) float32 depth of one frame in metres (0 = no return)."""
         raw = self.observations(video_id)["depth"][frame]
         return raw.astype(np.float32) * np.float32(self.video(video_id).depth_unit_m)
+
+
+def _as_slice(frames) -> slice | None:
+    """The slice that selects ``frames`` (a non-empty run of indices with one positive step),
+    else None. zarr reads a slice in about half the time of the same frames as an index list
+    (30 frames of a 480 x 640 mask: 40 against 69 ms, 2-core AMD EPYC), which every
+    evaluation job pays for each of its arrays."""
+    idx = np.asarray(frames, dtype=np.int64)
+    if idx.ndim != 1 or len(idx) == 0 or idx[0] < 0:
+        return None
+    step = int(idx[1] - idx[0]) if len(idx) > 1 else 1
+    if step <= 0 or not np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+        return None
+    return slice(int(idx[0]), int(idx[-1]) + 1, step)
 
 
 def _expected_shape(shape_spec: tuple, dims: dict) -> tuple[int, ...]:

@@ -138,6 +138,15 @@ def test_bad_requests_write_nothing(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
+def test_reading_frames_gives_those_frames_whatever_their_spacing(tiny_store):
+    store = open_store(tiny_store)
+    vid = store.video_ids[0]
+    for name in ("obs/points", "obs/mask", "obs/depth", "gt/poses"):
+        whole = store.read(vid, name)
+        for frames in ([0, 1, 2, 3, 4, 5], [1, 3, 5], [2], [0, 4], [5, 1], [0, 2, 3]):
+            assert np.array_equal(store.read(vid, name, frames), whole[frames]), (name, frames)
+
+
 def test_validation_names_what_is_wrong(tmp_path, tiny_store):
     copy = tmp_path / "copy.zarr"
     shutil.copytree(tiny_store, copy)
