@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from infra.executors import die_with_parent
+from trackers.methods import process_host
 from trackers.protocol import PRIVILEGED_INPUTS, InitInfo, Observation, PartEstimates
 from trackers.wire import WireError, receive, send
 
@@ -145,6 +146,8 @@ class TrackerProcess:
         )
         self.broken = False
         self._asked = False
+        self.seen: frozenset[str] = frozenset()
+        """Every privileged input any tracker made in this process declared."""
 
     def make(self, method: str, options: dict[str, Any] | None = None) -> TrackerProcess:
         """Make a fresh tracker of ``method`` in the process (the previous one is dropped).
@@ -161,6 +164,7 @@ class TrackerProcess:
             known = sorted(PRIVILEGED_INPUTS)
             raise TrackerFailed(f"{method} declared uses {uses!r}; known: {known}")
         self.uses = frozenset(uses)
+        self.seen |= self.uses
         return self
 
     @property
@@ -266,11 +270,25 @@ def outermost(paths: Iterable[str]) -> tuple[str, ...]:
     return tuple(p for p in unique if not any(p != q and Path(p).is_relative_to(q) for q in unique))
 
 
-_IDLE: dict[tuple, TrackerProcess] = {}
+_IDLE: dict[tuple, list[TrackerProcess]] = {}
+"""This worker's idle tracker processes by slot (:func:`_slot`)."""
+_USES: dict[str, frozenset[str]] = {}
+"""The privileged inputs each method's tracker declared when this worker last made one."""
 
 
-def _key(method, options, sandbox, hide, python) -> tuple:
-    return (method, json.dumps(options, sort_keys=True), sandbox, hide, python)
+def _slot(method, options, sandbox, hide, python) -> tuple:
+    """The idle processes a method may take: our rows of one adapter class share a slot
+    (:func:`trackers.methods.process_host`); a method of another environment has its own."""
+    host = process_host(method) if python is None else method
+    return (host, json.dumps(options, sort_keys=True), sandbox, hide, python)
+
+
+def _fits(proc: TrackerProcess, method: str) -> bool:
+    """Whether ``proc`` may host ``method``: alive, and never handed a privileged input that
+    ``method`` is not handed itself (a process that served ground-truth part labels never
+    hosts an honest tracker afterwards); a method not made in this worker yet takes only a
+    process that was handed none."""
+    return proc.alive and proc.seen <= _USES.get(method, frozenset())
 
 
 def tracker_for(
@@ -281,16 +299,25 @@ def tracker_for(
     python: str | None = None,
 ) -> TrackerProcess:
     """A fresh tracker of ``method`` in a process of its own: an idle process of this worker
-    that hosted the same method, for the same store, before (its imports paid once), else a new
-    one. Give it back with :func:`release`."""
-    proc = _IDLE.pop(_key(method, options, sandbox, hide, python), None)
-    if proc is None or not proc.alive:
+    that hosted the same method (or another of our rows of its adapter class,
+    :func:`trackers.methods.process_host`, given no input ``method`` is not given), for the
+    same store, before (its imports paid once), else a new one. Give it back with
+    :func:`release`."""
+    idle = _IDLE.get(_slot(method, options, sandbox, hide, python), [])
+    fitting = [p for p in idle if _fits(p, method)]
+    # the process that hosted this very method last, if any (its checkpoint is loaded)
+    proc = next((p for p in fitting if p.method == method), fitting[0] if fitting else None)
+    if proc is None:
         proc = TrackerProcess(sandbox, hide, python)
+    else:
+        idle.remove(proc)
     try:
-        return proc.make(method, options)
+        proc.make(method, options)
     except TrackerFailed:
         proc.close()
         raise
+    _USES[method] = proc.uses
+    return proc
 
 
 def release(
@@ -300,10 +327,9 @@ def release(
     hide: tuple[str, ...] = (),
     python: str | None = None,
 ) -> None:
-    """Keep a healthy process for the next video of its method; end a broken one."""
-    key = _key(proc.method, options, sandbox, hide, python)
-    if proc.alive and key not in _IDLE:
-        _IDLE[key] = proc
+    """Keep a healthy process for the next video of its slot; end a broken one."""
+    if proc.alive:
+        _IDLE.setdefault(_slot(proc.method, options, sandbox, hide, python), []).append(proc)
     else:
         proc.close()
 
@@ -311,7 +337,7 @@ def release(
 @atexit.register
 def close_idle() -> None:
     """End every idle tracker process of this process (all told first: they end together)."""
-    idle = list(_IDLE.values())
+    idle = [proc for procs in _IDLE.values() for proc in procs]
     _IDLE.clear()
     for proc in idle:
         proc.ask_to_close()

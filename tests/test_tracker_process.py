@@ -129,7 +129,7 @@ def test_runs_that_hide_the_same_paths_share_a_tracker_process(tiny_store, plugi
     from harness import tracker_process
 
     def hold_pids() -> set[int]:
-        idle = tracker_process._IDLE.values()
+        idle = [p for procs in tracker_process._IDLE.values() for p in procs]
         return {p._proc.pid for p in idle if p.method == "test-hold" and p.alive}
 
     before = hold_pids()
@@ -275,3 +275,47 @@ def test_the_sandbox_covers_a_hidden_file_too(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[]"  # the file reads empty, the folder is empty
+
+
+def test_our_rows_of_one_adapter_share_a_process_never_after_a_privileged_input(
+    tiny_store, tmp_path
+):
+    from harness import tracker_process
+    from harness.runner import EvalConfig, evaluate
+
+    def run(methods, out):
+        evaluate(EvalConfig(store=str(tiny_store), methods=methods), out, hidden=(str(tmp_path),))
+        return pd.read_parquet(out / "per_frame.parquet").drop(columns="step_ms")  # not a time
+
+    started = []
+    real_init = tracker_process.TrackerProcess.__init__
+
+    def counting_init(self, *args, **kwargs):
+        real_init(self, *args, **kwargs)
+        started.append(self)
+
+    tracker_process.close_idle()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(tracker_process.TrackerProcess, "__init__", counting_init)
+        shared = run(("ppf-tracker", "ppf-tracker/no-kin", "icp-oracle-seg"), tmp_path / "a")
+        assert len(started) == 2  # the two PPF rows in one process, the ICP row in another
+        shared = pd.concat([shared, run(("icp",), tmp_path / "b")])
+    # the ICP process was handed ground-truth part labels: the honest row got a new one
+    assert len(started) == 3
+    idle = [p for procs in tracker_process._IDLE.values() for p in procs]
+    assert sorted((p.method, sorted(p.seen)) for p in idle) == [
+        ("icp", []),
+        ("icp-oracle-seg", ["part_labels"]),
+        ("ppf-tracker/no-kin", []),
+    ]
+    alone = []
+    for method in ("ppf-tracker", "ppf-tracker/no-kin", "icp-oracle-seg", "icp"):
+        tracker_process.close_idle()  # each row in a fresh process: the same answers
+        alone.append(run((method,), tmp_path / method.replace("/", "_")))
+    tracker_process.close_idle()
+    order = ["method", "video", "frame", "part"]
+    pd.testing.assert_frame_equal(
+        shared.sort_values(order).reset_index(drop=True),
+        pd.concat(alone).sort_values(order).reset_index(drop=True),
+        check_exact=True,
+    )

@@ -276,6 +276,21 @@ def method_spec(name: str) -> MethodSpec:
     return _entry_point_spec(eps[name])
 
 
+def process_host(name: str) -> str:
+    """Which tracker process may host ``name``'s trackers one after another: our rows that
+    share an adapter class (PPF-Tracker and its ablations) share its ``target``, so a
+    harness worker keeps one warm process for all of them; any other method (an entry point,
+    a method of this process only) is its own host.
+
+    PPF-Tracker's rows differ only in options, and every tracker is made afresh in the
+    process (its random generator seeded at ``reset``), so where a video runs does not
+    change its answers; each PPF process holds torch and a checkpoint cache (about 2 s to
+    start and up to 0.8 GB, ``make bench``), once instead of once per row.
+    """
+    spec = _builtin().get(name)
+    return f"class {spec.target}" if spec is not None and isinstance(spec.target, str) else name
+
+
 def description_of(name: str) -> str:
     """A method's one-line description; a plugin's is the first line of its docstring (this
     imports the plugin)."""
