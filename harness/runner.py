@@ -294,9 +294,10 @@ def evaluate(
             machine allows it; ``True`` where it does not is an error).
         hidden: more absolute local paths the sandbox covers (other stores, other results
             folders; the results folders beside ``out`` are always covered). A worker keeps one
-            tracker process per method for every job with the same covered paths, so runs that
-            name one set between them (``reproduce``: all its stores and its results folders)
-            start each method's process once per worker, not once per run.
+            tracker process per method (our rows of one adapter class share one,
+            :func:`trackers.methods.process_host`) for every job with the same covered paths,
+            so runs that name one set between them (``reproduce``: all its stores and its
+            results folders) start each method's process once per worker, not once per run.
 
     Raises:
         EvaluationError: a request that cannot be carried out (nothing is written then).
