@@ -147,7 +147,8 @@ class TrackerProcess:
         self.broken = False
         self._asked = False
         self.seen: frozenset[str] = frozenset()
-        """Every privileged input any tracker made in this process declared."""
+        """Every privileged input declared by a tracker this process reset (and so was handed
+        it)."""
 
     def make(self, method: str, options: dict[str, Any] | None = None) -> TrackerProcess:
         """Make a fresh tracker of ``method`` in the process (the previous one is dropped).
@@ -164,7 +165,6 @@ class TrackerProcess:
             known = sorted(PRIVILEGED_INPUTS)
             raise TrackerFailed(f"{method} declared uses {uses!r}; known: {known}")
         self.uses = frozenset(uses)
-        self.seen |= self.uses
         return self
 
     @property
@@ -203,6 +203,7 @@ class TrackerProcess:
         return {"frame": obs.frame, "timestamp": obs.timestamp}, arrays
 
     def reset(self, init: InitInfo) -> None:
+        self.seen |= self.uses  # from here on the harness hands the tracker what it declared
         fields, arrays = self._frame(init.observation)
         fields.update(
             dataset=init.dataset,
@@ -283,12 +284,15 @@ def _slot(method, options, sandbox, hide, python) -> tuple:
     return (host, json.dumps(options, sort_keys=True), sandbox, hide, python)
 
 
-def _fits(proc: TrackerProcess, method: str) -> bool:
-    """Whether ``proc`` may host ``method``: alive, and never handed a privileged input that
-    ``method`` is not handed itself (a process that served ground-truth part labels never
-    hosts an honest tracker afterwards); a method not made in this worker yet takes only a
-    process that was handed none."""
-    return proc.alive and proc.seen <= _USES.get(method, frozenset())
+def _candidates(idle: list[TrackerProcess], method: str) -> list[TrackerProcess]:
+    """The idle processes that may host ``method``, best first: the one that hosted it last
+    (its checkpoint is loaded), then those handed exactly the inputs ``method`` declared when
+    this worker last made it (so that a process handed none stays for honest rows), then the
+    others. Where ``method``'s inputs are known, a process handed one it is not handed is no
+    candidate."""
+    known = _USES.get(method)
+    fits = [p for p in idle if p.alive and (known is None or p.seen <= known)]
+    return sorted(fits, key=lambda p: (p.method != method, p.seen != (known or frozenset())))
 
 
 def tracker_for(
@@ -300,17 +304,27 @@ def tracker_for(
 ) -> TrackerProcess:
     """A fresh tracker of ``method`` in a process of its own: an idle process of this worker
     that hosted the same method (or another of our rows of its adapter class,
-    :func:`trackers.methods.process_host`, given no input ``method`` is not given), for the
-    same store, before (its imports paid once), else a new one. Give it back with
-    :func:`release`."""
-    idle = _IDLE.get(_slot(method, options, sandbox, hide, python), [])
-    fitting = [p for p in idle if _fits(p, method)]
-    # the process that hosted this very method last, if any (its checkpoint is loaded)
-    proc = next((p for p in fitting if p.method == method), fitting[0] if fitting else None)
-    if proc is None:
-        proc = TrackerProcess(sandbox, hide, python)
-    else:
+    :func:`trackers.methods.process_host`), for the same store, before (its imports paid
+    once), else a new one. Give it back with :func:`release`.
+
+    A process that was handed a privileged input (a tracker's ``uses``) only ever hosts
+    trackers that are handed it too: one that served ground-truth part labels never hosts an
+    honest tracker afterwards. A tracker made in a process that does not qualify is dropped
+    before it is handed anything, and the process kept for rows that qualify.
+    """
+    idle = _IDLE.setdefault(_slot(method, options, sandbox, hide, python), [])
+    for proc in _candidates(idle, method):
         idle.remove(proc)
+        try:
+            proc.make(method, options)
+        except TrackerFailed:
+            proc.close()
+            raise
+        _USES[method] = proc.uses
+        if proc.seen <= proc.uses:
+            return proc
+        idle.append(proc)
+    proc = TrackerProcess(sandbox, hide, python)
     try:
         proc.make(method, options)
     except TrackerFailed:

@@ -297,21 +297,21 @@ def test_our_rows_of_one_adapter_share_a_process_never_after_a_privileged_input(
     tracker_process.close_idle()
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(tracker_process.TrackerProcess, "__init__", counting_init)
-        shared = run(("ppf-tracker", "ppf-tracker/no-kin", "icp-oracle-seg"), tmp_path / "a")
-        assert len(started) == 2  # the two PPF rows in one process, the ICP row in another
-        shared = pd.concat([shared, run(("icp",), tmp_path / "b")])
-    # the ICP process was handed ground-truth part labels: the honest row got a new one
-    assert len(started) == 3
+        privileged = ("ppf-tracker/canonical", "ppf-tracker/canonical/no-kin", "icp-oracle-seg")
+        shared = run(("ppf-tracker", *privileged), tmp_path / "a")
+        assert len(started) == 2  # the three PPF rows in one process, the ICP row in another
+        shared = pd.concat([shared, run(("ppf-tracker", "icp"), tmp_path / "b")])
+    # both processes were handed ground truth (canonical clouds, part labels): the honest rows
+    # got new ones
+    assert len(started) == 4
     idle = [p for procs in tracker_process._IDLE.values() for p in procs]
-    assert sorted((p.method, sorted(p.seen)) for p in idle) == [
-        ("icp", []),
-        ("icp-oracle-seg", ["part_labels"]),
-        ("ppf-tracker/no-kin", []),
-    ]
+    assert sorted(sorted(p.seen) for p in idle) == [[], [], ["canonical_parts"], ["part_labels"]]
+    assert {p.method for p in idle if not p.seen} == {"icp", "ppf-tracker"}
     alone = []
-    for method in ("ppf-tracker", "ppf-tracker/no-kin", "icp-oracle-seg", "icp"):
+    for method in ("ppf-tracker", *privileged, "icp"):
         tracker_process.close_idle()  # each row in a fresh process: the same answers
         alone.append(run((method,), tmp_path / method.replace("/", "_")))
+    alone.append(alone[0])  # ppf-tracker ran in both shared runs
     tracker_process.close_idle()
     order = ["method", "video", "frame", "part"]
     pd.testing.assert_frame_equal(
