@@ -313,18 +313,24 @@ def tracker_for(
     before it is handed anything, and the process kept for rows that qualify.
     """
     idle = _IDLE.setdefault(_slot(method, options, sandbox, hide, python), [])
+    for dead in [p for p in idle if not p.alive]:
+        idle.remove(dead)
+        dead.close()
     for proc in _candidates(idle, method):
         idle.remove(proc)
-        try:
-            proc.make(method, options)
-        except TrackerFailed:
-            proc.close()
-            raise
-        _USES[method] = proc.uses
-        if proc.seen <= proc.uses:
+        if _made(proc, method, options).seen <= proc.uses:
             return proc
         idle.append(proc)
-    proc = TrackerProcess(sandbox, hide, python)
+    return _made(TrackerProcess(sandbox, hide, python), method, options)
+
+
+def _made(proc: TrackerProcess, method: str, options: dict[str, Any]) -> TrackerProcess:
+    """``proc`` with a fresh tracker of ``method`` made in it (its ``uses`` noted); a process
+    that cannot make it is ended.
+
+    Raises:
+        TrackerFailed: the tracker cannot be made.
+    """
     try:
         proc.make(method, options)
     except TrackerFailed:

@@ -279,8 +279,9 @@ def method_spec(name: str) -> MethodSpec:
 def process_host(name: str) -> str:
     """Which tracker process may host ``name``'s trackers one after another: our rows that
     share an adapter class (PPF-Tracker and its ablations) share its ``target``, so a
-    harness worker keeps one warm process for all of them; any other method (an entry point,
-    a method of this process only) is its own host.
+    harness worker keeps warm processes for all of them (``harness.tracker_process.tracker_for``
+    says which may take which); any other method (an entry point, a method of this process
+    only) is its own host.
 
     PPF-Tracker's rows differ only in options, and every tracker is made afresh in the
     process (its random generator seeded at ``reset``), so where a video runs does not
