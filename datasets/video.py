@@ -31,6 +31,7 @@ from datasets.trajectory import (
 from datasets.video_meta import JointMeta, VideoMeta
 from geometry.rigid import apply, invert
 from infra.config_io import from_dict
+from infra.stage_clock import StageClock
 from infra.storage import Location
 
 
@@ -170,11 +171,11 @@ def _load_robot(
     return obj, SapienKinematics(obj)
 
 
-def run_video_job(job: VideoJob) -> str:
-    """Make and write one video; returns its id. Deterministic in the job."""
-    cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
+def object_of(job: VideoJob, cfg: GeneratorConfig) -> tuple[ArticulatedObject, SapienKinematics]:
+    """The object a job's video shows, and its kinematics (a robot from its URDF, else the
+    PartNet-Mobility directory of the instance)."""
     if cfg.urdf is not None:
-        obj, kin = _load_robot(
+        return _load_robot(
             job.object_dir,
             Path(job.object_dir).stat().st_mtime_ns,
             job.category,
@@ -182,8 +183,13 @@ def run_video_job(job: VideoJob) -> str:
             tuple(cfg.merge_joints),
             tuple(cfg.package_path),
         )
-    else:
-        obj, kin = _load_object(job.object_dir, job.category)
+    return _load_object(job.object_dir, job.category)
+
+
+def run_video_job(job: VideoJob) -> str:
+    """Make and write one video; returns its id. Deterministic in the job."""
+    cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
+    obj, kin = object_of(job, cfg)
     for attempt in range(MAX_ATTEMPTS):
         rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index, attempt)
         try:
@@ -200,9 +206,18 @@ def run_video_job(job: VideoJob) -> str:
     return job.video_id
 
 
-def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict, dict, dict]:
+FRAME_STAGES = ("render", "sensor_noise", "sampling")
+"""The stages of one generated frame, timed by ``draw_video``'s ``clock`` (``make bench``): ray
+casting of the meshes and the support, the sensor noise model, and the object crop's point
+sample."""
+
+
+def draw_video(
+    job: VideoJob, cfg: GeneratorConfig, obj, kin, rng, clock: StageClock | None = None
+) -> tuple[dict, dict, dict]:
     """One drawn video: attributes, observation and ground-truth arrays (nothing is written;
-    ``job.store`` is only recorded).
+    ``job.store`` is only recorded). ``clock`` (a :class:`StageClock` of
+    :data:`FRAME_STAGES`), when given, gets each frame's stage times.
 
     Raises:
         ObjectNotVisible: the object has no visible pixel in some frame.
@@ -264,16 +279,21 @@ def draw_video(job: VideoJob, cfg: GeneratorConfig, obj, kin, rng) -> tuple[dict
     depth = np.empty((T, intr.height, intr.width), np.uint16)
     part_image = np.empty((T, intr.height, intr.width), np.int8)
     poses = np.empty((T, K, 4, 4))
+    clock = clock or StageClock(FRAME_STAGES)
     for t in range(T):
+        clock.new_frame()
         camera_from_world = invert(world_from_camera[t])
-        out = renderer.render(camera_from_world, world_from_links[t])
+        with clock("render"):
+            out = renderer.render(camera_from_world, world_from_links[t])
         sensed = out.depth
         if scene.noise is not None:
-            sensed = apply_sensor_noise(out.depth, out.part_id, intr, rng, scene.noise)
+            with clock("sensor_noise"):
+                sensed = apply_sensor_noise(out.depth, out.part_id, intr, rng, scene.noise)
         try:
-            points[t], labels[t] = sample_object_points(
-                sensed, out.part_id, K, cfg.n_points, intr, rng, scene.crop_margin_px
-            )
+            with clock("sampling"):
+                points[t], labels[t] = sample_object_points(
+                    sensed, out.part_id, K, cfg.n_points, intr, rng, scene.crop_margin_px
+                )
         except ValueError as exc:
             raise ObjectNotVisible(f"video {job.video_id} frame {t}: {exc}") from None
         depth[t] = np.round(sensed / DEPTH_UNIT_M).astype(np.uint16)

@@ -1,13 +1,7 @@
-"""Wall time of each stage of PPF-Tracker's frame, for ``make bench``'s per-stage profile.
-
-The clock only reads ``time.perf_counter_ns`` around the stages; it changes no result.
-"""
+"""The stages of PPF-Tracker's frame, for ``make bench``'s per-stage profile (timed by
+:class:`infra.stage_clock.StageClock`, which changes no result)."""
 
 from __future__ import annotations
-
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 STAGES = (
     "prediction",
@@ -35,24 +29,3 @@ observed (each part's points for the refinement), icp_align (open3d ICP from the
 refinement (the kinematic refinement, both starts), relocalise (the joint search of the child
 parts against the depth image), keyframe_energy (the dynamic rule's energy)
 and model_fusion (growing a part model at a new keyframe)."""
-
-
-class StageClock:
-    """Milliseconds per stage, one dict per tracked frame (``frames``)."""
-
-    def __init__(self) -> None:
-        self.frames: list[dict[str, float]] = []
-
-    def new_frame(self) -> None:
-        """Start timing a frame: every stage at 0 ms."""
-        self.frames.append(dict.fromkeys(STAGES, 0.0))
-
-    @contextmanager
-    def __call__(self, stage: str) -> Iterator[None]:
-        """Add the wall time of the ``with`` block to ``stage`` of the current frame."""
-        start = time.perf_counter_ns()
-        try:
-            yield
-        finally:
-            if self.frames:
-                self.frames[-1][stage] += (time.perf_counter_ns() - start) / 1e6

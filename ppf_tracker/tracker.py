@@ -40,6 +40,7 @@ from geometry.boxes import box_distance
 from geometry.camera import Intrinsics
 from geometry.joints import part_joint_groups
 from geometry.rigid import apply, invert, make_pose
+from infra.stage_clock import StageClock
 from ppf_tracker.checkpoint import Checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
@@ -68,7 +69,7 @@ from ppf_tracker.relocalise import (
     joint_placements,
 )
 from ppf_tracker.segmentation import assign_points
-from ppf_tracker.stage_clock import StageClock
+from ppf_tracker.stage_clock import STAGES
 from ppf_tracker.support import Support, find_support, levelled
 from ppf_tracker.voting import VoteConfig, vote_pose
 
@@ -262,7 +263,7 @@ class PPFTracker:
     def __init__(self, checkpoint: Checkpoint, config: TrackerConfig | None = None) -> None:
         self.ckpt = checkpoint
         self.cfg = config or TrackerConfig()
-        self.clock = StageClock()
+        self.clock = StageClock(STAGES)
 
     # -- network ---------------------------------------------------------------------------
     def _encode(self, points: np.ndarray):
@@ -320,7 +321,7 @@ class PPFTracker:
                 f"the {self.ckpt.category} checkpoint has no part named {', '.join(unknown)}"
             )
         torch.set_num_threads(self.cfg.threads)
-        self.clock = StageClock()  # this video's stage times (reset's own work is not timed)
+        self.clock = StageClock(STAGES)  # this video's stage times (reset's own work is not timed)
         self._rng = np.random.default_rng(self.cfg.seed)
         self._net_parts = np.array([self.ckpt.part_names.index(n) for n in part_names])
         self._n_parts = len(part_names)

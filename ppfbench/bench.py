@@ -5,6 +5,10 @@ of four videos (two per worker at the default two workers) is generated from scr
 process pool; frames per second counts every frame written (kinematics, ray casting, sampling,
 compression and writing together) over the wall time of the whole ``generate`` call.
 
+Generation per stage: one video per category drawn again in this process on one ray-casting
+thread (as a worker draws it), with the median ms of each stage of a frame (ray casting, sensor
+noise, point sampling) and the video's setup per frame beside the measured ms per frame.
+
 Metrics: every error function on 100,000 realistic frame-parts in this process.
 
 Executors: the same generation and ``icp`` evaluation jobs on the local pool with 1 and 2
@@ -29,9 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from datasets.config import DATASETS, SplitPlan, profile_config
-from datasets.generate import generate
+from datasets.generate import generate, plan_jobs
+from datasets.store import write_video
+from datasets.video import FRAME_STAGES, draw_video, object_of, video_rng
 from infra.executors import local_executor, single_threaded_worker
 from infra.machine import describe_machine, machine_line
+from infra.stage_clock import StageClock
 from metrics.bench import bench_metrics
 from trackers.methods import methods_in
 
@@ -102,6 +109,52 @@ def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
         if executor is not None:
             executor.shutdown()
     return rows
+
+
+def bench_generation_stages(frames: int) -> dict[str, dict[str, float]]:
+    """Per dataset/category: median ms of each stage of a generated frame
+    (``datasets.video.FRAME_STAGES``), then per frame of the video: loading the object (0 for
+    a robot, loaded once per process), the video's setup (trajectories, placement, the
+    renderer's scenes) and writing it (compression and checksums); their sum and the measured
+    ms per frame. One video drawn again in this process on one ray-casting thread, as a worker
+    draws it."""
+    table = {}
+    for dataset in DATASETS:
+        for category in profile_config("quick", dataset).categories:
+            cfg = _generation_config(dataset, category, 1, frames)
+            with tempfile.TemporaryDirectory() as tmp:
+                out = Path(tmp) / "bench.zarr"
+                generate(cfg, out)  # writes the instance's procedural object beside the video
+                job = plan_jobs(cfg, out, render_threads=1)[1][0]
+                t0 = time.perf_counter()
+                obj, kin = object_of(job, cfg)
+                t1 = time.perf_counter()
+                rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index, 0)
+                clock = StageClock(FRAME_STAGES)
+                attrs, obs, gt = draw_video(job, cfg, obj, kin, rng, clock)
+                t2 = time.perf_counter()
+                write_video(out, job.video_id, attrs, obs, gt)  # over the same video
+                t3 = time.perf_counter()
+            ms = 1e3 / frames  # seconds of the video -> ms per frame
+            row = {k: float(np.median([f[k] for f in clock.frames])) for k in FRAME_STAGES}
+            timed = sum(sum(f.values()) for f in clock.frames) / 1e3
+            row["loading"] = (t1 - t0) * ms
+            row["setup"] = max(t2 - t1 - timed, 0.0) * ms
+            row["writing"] = (t3 - t2) * ms
+            row["sum_of_medians"] = float(sum(row.values()))
+            row["measured_per_frame"] = (t3 - t0) * ms
+            table[f"{dataset}/{category}"] = row
+    return table
+
+
+def print_generation_stages(table: dict[str, dict[str, float]]) -> None:
+    """The generator's per-stage table: one row per dataset/category, ms per frame."""
+    columns = (*FRAME_STAGES, "loading", "setup", "writing", "sum_of_medians")
+    columns += ("measured_per_frame",)
+    labels = ("render", "noise", "sampling", "loading", "setup", "writing", "sum", "measured")
+    print(f"  {'dataset/category':<30}" + "".join(f"{c:>10}" for c in labels))
+    for name, row in table.items():
+        print(f"  {name:<30}" + "".join(f"{row[c]:10.1f}" for c in columns))
 
 
 def _track_one(args: tuple[str, str, str]) -> dict:
@@ -291,6 +344,9 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     print(f"machine: {machine_line(machine)}")
     print(f"generation (quick-profile scenes, {frames} frames per video, {workers} workers):")
     result = {"machine": machine, "generation": bench_generation(frames, workers)}
+    print(f"generation per stage (one video of {frames} frames each, one process, median ms):")
+    result["generation_stage_median_ms"] = bench_generation_stages(frames)
+    print_generation_stages(result["generation_stage_median_ms"])
     print("metrics (100,000 frame-parts, one process):")
     result["metrics"] = bench_metrics(100_000)
     for key, value in result["metrics"].items():
@@ -318,4 +374,4 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     return result
 
 
-__all__ = ["run_bench", "bench_generation"]
+__all__ = ["run_bench", "bench_generation", "bench_generation_stages"]

@@ -66,3 +66,33 @@ def test_ppf_tracker_stage_times_cover_each_frame_within_its_step(tiny_store, ca
     print_stage_profile(rows)
     out = capsys.readouterr().out
     assert "measured total" in out and "icp_align" in out
+
+
+def test_generation_stage_times_cover_each_frame_and_change_nothing(tmp_path, capsys):
+    import numpy as np
+
+    from datasets.generate import generate
+    from datasets.store import open_store
+    from datasets.video import FRAME_STAGES, draw_video, object_of, video_rng
+    from infra.stage_clock import StageClock
+    from ppfbench.bench import print_generation_stages
+
+    cfg = _generation_config("reart_videos", "stapler", 1, 5)  # with sensor noise
+    out = tmp_path / "s.zarr"
+    generate(cfg, out)
+    job = plan_jobs(cfg, out, render_threads=1)[1][0]
+    obj, kin = object_of(job, cfg)
+    clock = StageClock(FRAME_STAGES)
+    rng = video_rng(cfg.seed, job.category, job.instance_id, job.video_index, 0)
+    _, obs, _ = draw_video(job, cfg, obj, kin, rng, clock)
+    assert len(clock.frames) == 5
+    assert all(
+        f["render"] > 0 and f["sensor_noise"] > 0 and f["sampling"] > 0 for f in clock.frames
+    )
+    written = open_store(out).read(job.video_id, "obs/points")
+    assert np.array_equal(obs["points"], written)  # the clock changes no result
+    row = {**dict.fromkeys((*FRAME_STAGES, "loading", "setup", "writing"), 1.0)}
+    row["sum_of_medians"] = 6.0
+    print_generation_stages({"reart_videos/stapler": {**row, "measured_per_frame": 4.0}})
+    out = capsys.readouterr().out
+    assert "reart_videos/stapler" in out and "noise" in out and "measured" in out
