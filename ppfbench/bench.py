@@ -7,7 +7,8 @@ compression and writing together) over the wall time of the whole ``generate`` c
 
 Generation per stage: one video per category drawn again in this process on one ray-casting
 thread (as a worker draws it), with the median ms of each stage of a frame (ray casting, sensor
-noise, point sampling) and the video's setup per frame beside the measured ms per frame.
+noise, point sampling) and, per frame, the object's loading, the video's setup and its writing,
+beside the measured ms per frame.
 
 Metrics: every error function on 100,000 realistic frame-parts in this process.
 
