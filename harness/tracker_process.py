@@ -285,13 +285,13 @@ def _slot(method, options, sandbox, hide, python) -> tuple:
 
 
 def _candidates(idle: list[TrackerProcess], method: str) -> list[TrackerProcess]:
-    """The idle processes that may host ``method``, best first: the one that hosted it last
+    """The (live) idle processes that may host ``method``, best first: the one that hosted it last
     (its checkpoint is loaded), then those handed exactly the inputs ``method`` declared when
     this worker last made it (so that a process handed none stays for honest rows), then the
     others. Where ``method``'s inputs are known, a process handed one it is not handed is no
     candidate."""
     known = _USES.get(method)
-    fits = [p for p in idle if p.alive and (known is None or p.seen <= known)]
+    fits = [p for p in idle if known is None or p.seen <= known]
     return sorted(fits, key=lambda p: (p.method != method, p.seen != (known or frozenset())))
 
 
