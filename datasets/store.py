@@ -30,6 +30,7 @@ import os
 
 import numpy as np
 import zarr
+from zarr.codecs import ZstdCodec
 
 from datasets.checksums import ATTRIBUTE, ChecksumMismatch, verify, video_checksums
 from datasets.video_meta import VideoMeta
@@ -81,6 +82,15 @@ VIDEO_ATTRS = (
 
 class StoreError(ValueError):
     """A store that cannot be used; the message is one sentence."""
+
+
+COMPRESSORS = (ZstdCodec(level=1),)
+"""How every array of a video is compressed: Zstandard at level 1 instead of zarr's default 3.
+Writing a 100-frame video (every array and its checksums) takes 8.3 instead of 10.7 ms a frame
+for ReArt-Videos, 6.5 instead of 7.0 for PM-Videos and 8.1 instead of 11.2 for RobotArm-Videos;
+the video grows by 16%, 4% and 29% (median of 5 alternating writes of one quick-profile video
+each, a 2-core AMD EPYC, 2026-12-21). The arrays read back are the same; readers decode whatever
+codec a store names, so older stores stay readable."""
 
 
 def _chunks(name: str, shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -153,6 +163,7 @@ def write_video(
                 chunks=_chunks(name, data.shape),
                 dtype=dtype,
                 fill_value=0,
+                compressors=COMPRESSORS,
             )
             arr[...] = data
     group.attrs.update({**attrs, ATTRIBUTE: video_checksums(typed["obs"], typed["gt"])})

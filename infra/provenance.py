@@ -56,11 +56,13 @@ def git_revision(repo: Path | None = None) -> str:
 
 
 def thread_counts(workers: int) -> dict:
-    import torch
-
+    """The run's parallelism: its workers, the driver's ``OMP_NUM_THREADS`` and the machine's
+    cores. A pool's workers set one thread for numpy and torch themselves
+    (``infra.executors.single_threaded_worker``) and PPF-Tracker sets torch's threads to
+    ``TrackerConfig.threads`` in its own process, so the driver's torch threads would say nothing
+    about the run; torch is not imported here (2.4 s of an evaluation's start)."""
     return {
         "workers": workers,
-        "torch_threads": torch.get_num_threads(),
         "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
         "cpu_count": os.cpu_count(),
     }
