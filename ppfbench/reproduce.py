@@ -1,7 +1,8 @@
 """``ppfbench reproduce``: the main job, stage by stage, each resuming what an interrupted run left.
 
 Stages:
-1. generate PM-Videos, ReArt-Videos and RobotArm-Videos at the profile;
+1. generate PM-Videos, ReArt-Videos and RobotArm-Videos at the profile: the test split, and the
+   train split too where stage 2 trains a checkpoint on it (:func:`store_config`);
 2. PPF-Tracker checkpoints: the committed ones (``ppf_tracker/checkpoints``); a missing one, or
    every one with ``--retrain``, is trained on the store's train split into
    ``DATA/PROFILE/checkpoints``;
@@ -20,14 +21,15 @@ from __future__ import annotations
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from datasets.config import DATASETS, profile_config
+from datasets.config import DATASETS, GeneratorConfig, profile_config
 from datasets.generate import generate
-from datasets.store import open_store
+from datasets.store import StoreError, open_store
 from datasets.store_info import summarise
 from harness.runner import EvalConfig, evaluate
+from infra.config_io import to_dict, to_json
 from leaderboards.build import link_recordings, write_leaderboards
 from leaderboards.recordings import record_worst_of_each
 from leaderboards.tables import TABLE_DATASETS
@@ -92,6 +94,51 @@ def checkpoint_folder(profile: str, data: Path, retrain: bool) -> Path:
     )
 
 
+def checkpoint_sources(profile: str, folder: Path, retrain: bool) -> dict[tuple[str, str], str]:
+    """Per (dataset, category), where stage 2 gets the checkpoint in ``folder``: ``"there"`` (the
+    committed folder, or one already trained into ``folder``), ``"copy"`` (of the committed one)
+    or ``"train"`` (on the store's train split)."""
+    sources = {}
+    for ds in DATASETS:
+        for category in _categories(profile, ds):
+            target = folder / ds / f"{category}.pt"
+            if folder == CHECKPOINT_DIR or (target.is_file() and not retrain):
+                sources[ds, category] = "there"
+            elif (CHECKPOINT_DIR / ds / f"{category}.pt").is_file() and not retrain:
+                sources[ds, category] = "copy"
+            else:
+                sources[ds, category] = "train"
+    return sources
+
+
+def store_config(profile: str, dataset: str, store: Path, with_train: bool) -> GeneratorConfig:
+    """The configuration of the job's store of ``dataset``: the profile's, or, where no checkpoint
+    is trained on it (``with_train`` false) and the store on disk is not already the profile's,
+    the profile's without its train split. The test videos are the same either way (every video
+    is seeded by (store seed, category, instance, video), and a robot's test videos keep their
+    indices after its train videos), and the train split is most of a profile's frames (two
+    thirds of PM-Videos', four fifths of ReArt-Videos')."""
+    full = profile_config(profile, dataset)
+    if with_train or _recorded_config(store) == to_json(to_dict(full)):
+        return full
+    return test_split_only(full)
+
+
+def test_split_only(cfg: GeneratorConfig) -> GeneratorConfig:
+    """``cfg`` without its train split's videos (its videos per instance kept, on which the
+    indices of a robot's test videos depend)."""
+    return replace(cfg, train=replace(cfg.train, instances=0))
+
+
+def _recorded_config(store: Path) -> str | None:
+    """The configuration a store on disk was made with, as JSON; None where there is no store."""
+    try:
+        attrs = open_store(store, require_complete=False, check_videos=False).attrs
+    except StoreError:
+        return None
+    return to_json(attrs["config"])
+
+
 def reproduce(
     profile: str,
     data: Path,
@@ -114,11 +161,16 @@ def reproduce(
     def stage(i: int, text: str) -> None:
         echo(f"[{i}/{stages}] {text}  (elapsed {time.perf_counter() - t0:.0f} s)")
 
+    folder = checkpoint_folder(profile, data, retrain)
+    sources = checkpoint_sources(profile, folder, retrain)
     (root / "results").mkdir(parents=True, exist_ok=True)
     for ds, store in stores.items():
-        stage(1, f"generate {ds} ({profile}) -> {store}")
+        trained = any(sources[ds, c] == "train" for c in _categories(profile, ds))
+        cfg = store_config(profile, ds, store, trained)
+        splits = "train and test splits" if cfg.train.instances else "test split"
+        stage(1, f"generate {ds} ({profile}, {splits}) -> {store}")
         generate(
-            profile_config(profile, ds),
+            cfg,
             store,
             overwrite=overwrite,
             executor=executor,
@@ -127,9 +179,8 @@ def reproduce(
         )
         echo(summarise(open_store(store)))
 
-    folder = checkpoint_folder(profile, data, retrain)
     stage(2, f"PPF-Tracker checkpoints <- {folder}")
-    _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress)
+    _ensure_checkpoints(profile, stores, folder, sources, echo, train_progress)
 
     options = {} if folder == CHECKPOINT_DIR else option_for(METHODS, "checkpoints", str(folder))
     # Every run hides all the stores, results folders and recordings (their ground-truth boxes)
@@ -183,21 +234,21 @@ def reproduce(
     echo(f"done in {time.perf_counter() - t0:.0f} s")
 
 
-def _ensure_checkpoints(profile, stores, folder, retrain, echo, train_progress) -> None:
-    """Fill ``folder`` with a checkpoint per (dataset, category): committed ones are copied,
-    missing ones (all with ``retrain``) are trained on the profile's store."""
+def _ensure_checkpoints(profile, stores, folder, sources, echo, train_progress) -> None:
+    """Fill ``folder`` with a checkpoint per (dataset, category), as :func:`checkpoint_sources`
+    says: committed ones are copied, the others trained on the profile's store."""
     from ppf_tracker.training import TrainConfig, train_category
 
     for ds, store_path in stores.items():
         for category in _categories(profile, ds):
             target = folder / ds / f"{category}.pt"
-            committed = CHECKPOINT_DIR / ds / f"{category}.pt"
-            if folder == CHECKPOINT_DIR or (target.is_file() and not retrain):
+            source = sources[ds, category]
+            if source == "there":
                 echo(f"  {ds}/{category}: {target}")
                 continue
-            if committed.is_file() and not retrain:
+            if source == "copy":
                 target.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(committed, target)
+                shutil.copy2(CHECKPOINT_DIR / ds / f"{category}.pt", target)
                 echo(f"  {ds}/{category}: copied the committed checkpoint")
                 continue
             echo(f"  {ds}/{category}: training on {store_path} (train split)")

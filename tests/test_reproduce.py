@@ -119,3 +119,63 @@ def test_reproduce_evaluates_each_run_and_writes_stride4_first(tmp_path, monkeyp
     assert [c[2] for c in boards] == [tmp_path / "boards" / "stride4", tmp_path / "boards"]
     assert [d.name for d in boards[0][1]] == [f"{ds}_stride4" for ds in DATASETS]
     assert [d.name for d in boards[1][1]] == list(DATASETS)
+
+
+def test_the_job_trains_only_where_asked_and_generates_the_train_split_only_then(tmp_path) -> None:
+    from ppfbench.reproduce import checkpoint_sources, store_config
+
+    def sources(folder, retrain):
+        return set(checkpoint_sources("quick", folder, retrain).values())
+
+    assert sources(CHECKPOINT_DIR, retrain=False) == {"there"}
+    assert sources(tmp_path, retrain=False) == {"copy"}  # the committed ones, copied
+    assert sources(tmp_path, retrain=True) == {"train"}
+    trained = tmp_path / "pm_videos" / "laptop.pt"
+    trained.parent.mkdir()
+    trained.write_bytes(b"")
+    assert checkpoint_sources("quick", tmp_path, False)["pm_videos", "laptop"] == "there"
+    assert checkpoint_sources("quick", tmp_path, True)["pm_videos", "laptop"] == "train"
+    for ds in DATASETS:
+        full = profile_config("quick", ds)
+        assert store_config("quick", ds, tmp_path / "none.zarr", with_train=True) == full
+        cfg = store_config("quick", ds, tmp_path / "none.zarr", with_train=False)
+        assert cfg.train.instances == 0 and cfg.test == full.test
+        assert cfg == store_config("quick", ds, tmp_path / "not-a-store", with_train=False)
+
+
+def test_a_store_without_its_train_split_has_the_same_test_videos(tmp_path) -> None:
+    """Every video is seeded by (seed, category, instance, video) and a robot's test videos keep
+    their indices; and a store already made with the train split is used as it is."""
+    from dataclasses import replace
+
+    from datasets.config import SplitPlan
+    from datasets.generate import generate, plan_jobs
+    from datasets.store import open_store
+    from ppfbench.reproduce import store_config, test_split_only
+
+    for ds, category in (("pm_videos", "laptop"), ("robotarm_videos", "panda")):
+        full = replace(
+            profile_config("quick", ds),
+            categories=(category,),
+            train=SplitPlan(1, 2, 3),
+            test=SplitPlan(1, 1, 3),
+        )
+        part = test_split_only(full)
+        jobs = {j.video_id: j for j in plan_jobs(full, tmp_path / "a")[1] if j.split == "test"}
+        kept = {j.video_id: j for j in plan_jobs(part, tmp_path / "a")[1]}
+        assert set(kept) == set(jobs) and {j.split for j in kept.values()} == {"test"}
+        assert all(kept[v].video_index == jobs[v].video_index for v in jobs)
+        generate(full, tmp_path / f"{ds}_full.zarr")
+        generate(part, tmp_path / f"{ds}_test.zarr")
+        a, b = open_store(tmp_path / f"{ds}_full.zarr"), open_store(tmp_path / f"{ds}_test.zarr")
+        assert [v.video_id for v in b.videos()] == [v.video_id for v in a.videos("test")]
+        for video in b.videos():
+            assert video.checksums == a.video(video.video_id).checksums
+    # a store already begun with the whole profile is resumed as it is, not refused
+    from datasets.store import create_store
+    from infra.config_io import to_dict
+
+    quick = profile_config("quick", "robotarm_videos")
+    attrs = {"dataset": quick.dataset, "config": to_dict(quick), "seed": 0, "splits": {}}
+    create_store(tmp_path / "robot.zarr", {**attrs, "videos_planned": [], "package_version": ""})
+    assert store_config("quick", "robotarm_videos", tmp_path / "robot.zarr", False) == quick
