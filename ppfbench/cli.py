@@ -822,7 +822,8 @@ def reproduce(
 ) -> None:
     """The main job: generate, train what is missing, evaluate, leaderboards, recordings.
 
-    Generates the three datasets, makes sure PPF-Tracker has its checkpoints, evaluates the
+    Generates the three datasets (their test splits, and a train split where a checkpoint is
+    trained on it), makes sure PPF-Tracker has its checkpoints, evaluates the
     methods table's reproduce rows on every test split (its ablation rows on PM-Videos only),
     and its stride4 rows every 4th frame, writes the leaderboards (--out, and its stride4/ for
     the stride-4 runs) and records the 2 worst videos of each inspected method per dataset; an
