@@ -78,6 +78,15 @@ def _frame_copy(a: np.ndarray) -> np.ndarray:
     return out
 
 
+def _depth_in_metres(depth: np.ndarray, unit: np.float32) -> np.ndarray:
+    """(H, W) float32 metres from a stored frame in units of ``unit``; read-only, memory of its
+    own (like :func:`_frame_copy`)."""
+    out = depth.astype(np.float32)
+    out *= unit
+    out.setflags(write=False)
+    return out
+
+
 def initial_state(store: Store, video_id: str) -> InitialState:
     """The perturbed frame-0 state of a video (the same for every method)."""
     joints = store.video(video_id).joints
@@ -108,8 +117,10 @@ class VideoObservations:
         self._points = store.read(video_id, "obs/points", frames)
         self._mask = store.read(video_id, "obs/mask", frames)
         self._timestamps = store.read(video_id, "obs/timestamps", frames)
-        unit = np.float32(store.video(video_id).depth_unit_m)
-        self._depth = store.read(video_id, "obs/depth", frames).astype(np.float32) * unit
+        # kept as stored (uint16) and converted to metres frame by frame as served: half the
+        # memory of the video in float32, and no whole-video temporaries
+        self._depth = store.read(video_id, "obs/depth", frames)
+        self._depth_unit = np.float32(store.video(video_id).depth_unit_m)
         labelled = "part_labels" in uses
         self._labels = store.read(video_id, "gt/part_labels", frames) if labelled else None
         self._resets: dict[int, np.ndarray] = {}
@@ -125,7 +136,7 @@ class VideoObservations:
             frame=int(t),
             timestamp=float(self._timestamps[i]),
             points=_frame_copy(self._points[i]),
-            depth=_frame_copy(self._depth[i]),
+            depth=_depth_in_metres(self._depth[i], self._depth_unit),
             mask=_frame_copy(self._mask[i]),
         )
         if self._labels is None and "keyframe_reset" not in self._uses:
