@@ -12,15 +12,21 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from ppf_tracker.checkpoint import CHECKPOINT_DIR, Checkpoint, load_checkpoint
+from ppf_tracker.checkpoint import (
+    CHECKPOINT_DIR,
+    Checkpoint,
+    load_checkpoint,
+    validation_rotation_deg,
+)
 from ppf_tracker.kinematics import Joint
 from ppf_tracker.tracker import PPFTracker, TrackerConfig
 from trackers.protocol import InitInfo, Observation, PartEstimates
 
 
 @lru_cache(maxsize=16)
-def _checkpoint(folder: str, dataset: str, category: str) -> Checkpoint:
-    return load_checkpoint(Path(folder) / dataset / f"{category}.pt")
+def _checkpoint(path: Path) -> tuple[Checkpoint, float | None]:
+    """A checkpoint and its network's validation rotation error (degrees; None: unrecorded)."""
+    return load_checkpoint(path), validation_rotation_deg(path)
 
 
 class PpfTracker:
@@ -73,8 +79,11 @@ class PpfTracker:
         return list(tracker.clock.frames) if tracker is not None else []
 
     def reset(self, init: InitInfo) -> None:
-        ckpt = _checkpoint(self.checkpoints, init.dataset, init.category)
-        self._tracker = PPFTracker(ckpt, self.config.for_dataset(init.dataset))
+        ckpt, validation_deg = _checkpoint(
+            Path(self.checkpoints) / init.dataset / f"{init.category}.pt"
+        )
+        config = self.config.for_dataset(init.dataset).for_network(validation_deg)
+        self._tracker = PPFTracker(ckpt, config)
         joints = [
             Joint(j.type, j.parent, j.child, j.axis_direction, j.axis_point) for j in init.joints
         ]

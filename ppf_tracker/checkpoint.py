@@ -120,6 +120,22 @@ def update_manifest(key: str, entry: dict, manifest: Path = MANIFEST) -> None:
     manifest.write_text(json.dumps(dict(sorted(data.items())), indent=2) + "\n")
 
 
+def validation_rotation_deg(path: str | Path) -> float | None:
+    """The rotation error (degrees) of a checkpoint's network on its validation frames, as the
+    ``manifest.json`` beside it records it (:func:`update_manifest`); None where it records
+    none. ``path`` is ``FOLDER/DATASET/CATEGORY.pt``."""
+    path = Path(path)
+    manifest = path.parent / "manifest.json"
+    if not manifest.is_file():
+        return None
+    try:
+        entry = json.loads(manifest.read_text()).get(f"{path.parent.name}/{path.stem}", {})
+        value = entry.get("validation", {}).get("rotation_error_deg")
+    except (ValueError, AttributeError):  # a manifest that is not ours: nothing to read
+        return None
+    return float(value) if isinstance(value, int | float) else None
+
+
 def checkpoint_part_names(path: str | Path) -> tuple[str, ...]:
     """The part names a checkpoint was trained on (read without building its network).
 

@@ -137,6 +137,8 @@ class TrackerConfig:
             translation error for the whole video (the geometry fits best where the model was
             built); the category-level centre votes do not. The model, the joint points and
             every pose of the part move with the frame, so the geometry fits as before.
+        vote_sigma_from_validation: the vote sigma is the network's validation rotation error
+            where that is below ``refine.vote_sigma_deg`` (:meth:`for_network`).
         vote, refine, keyframes, relocalise: the sub-configurations (``relocalise.py``: a
             child part is searched along its whole joint against the depth image).
         threads: torch threads (1: the harness runs one tracker per worker process).
@@ -166,6 +168,7 @@ class TrackerConfig:
     extent_momentum: float = 0.9
     velocity: float = 0.5
     reanchor_frames: int = 0
+    vote_sigma_from_validation: bool = True
     vote: VoteConfig = field(default_factory=VoteConfig)
     refine: RefineConfig = field(default_factory=RefineConfig)
     keyframes: KeyframeConfig = field(default_factory=KeyframeConfig)
@@ -186,6 +189,22 @@ class TrackerConfig:
             keyframes=keyframes,
             **changes.get("tracker", {}),
         )
+
+    def for_network(self, validation_rotation_deg: float | None) -> TrackerConfig:
+        """A copy whose vote sigma (``refine.vote_sigma_deg``) is the network's rotation error
+        on its validation frames where that is smaller (with ``vote_sigma_from_validation``):
+        a network measured to vote 1.1 degrees off gets a vote term that much tighter.
+
+        Chosen on PM-Videos' validation videos: laptops, scissors and dishwashers (sigma 1.61,
+        1.12 and 2.67 with the committed checkpoints) came down at stride 1; weaker votes where
+        the error is larger made ReArt-Videos worse (README "PPF-Tracker" has the figures).
+        """
+        if not self.vote_sigma_from_validation or validation_rotation_deg is None:
+            return self
+        if not 0 < validation_rotation_deg < self.refine.vote_sigma_deg:
+            return self
+        refine = dataclasses.replace(self.refine, vote_sigma_deg=validation_rotation_deg)
+        return dataclasses.replace(self, refine=refine)
 
     def with_keyframes(self, **changes) -> TrackerConfig:
         """A copy with keyframe settings changed (for the ablations)."""

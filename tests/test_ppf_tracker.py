@@ -488,3 +488,40 @@ def test_a_part_whose_vote_disagrees_the_same_way_for_frames_takes_the_vote(
     assert meta.n_frames > 4 and seen, "a steady 40-degree disagreement was never taken over"
     assert seen[0] == (3, 0, True, True)
     assert {k for _, k, *_ in seen} == {0}  # the other parts' votes are their own
+
+
+def test_the_vote_sigma_is_the_networks_validation_error_where_that_is_smaller(
+    tiny_store, checkpoints, tmp_path
+) -> None:
+    """``TrackerConfig.for_network``: read from the manifest beside the checkpoint; only ever
+    tightens the vote term; a checkpoint without a recorded validation keeps the default."""
+    import dataclasses
+    import shutil
+
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.checkpoint import validation_rotation_deg
+    from ppf_tracker.tracker import TrackerConfig
+
+    folder = tmp_path / "checkpoints"
+    shutil.copytree(checkpoints, folder)
+    laptop, drawer = folder / "pm_videos" / "laptop.pt", folder / "pm_videos" / "drawer.pt"
+    assert validation_rotation_deg(laptop) is None  # no manifest
+    manifest = {"pm_videos/laptop": {"validation": {"rotation_error_deg": 1.5}}}
+    (folder / "pm_videos" / "manifest.json").write_text(json.dumps(manifest))
+    assert validation_rotation_deg(laptop) == 1.5
+    assert validation_rotation_deg(drawer) is None  # no entry
+
+    default = TrackerConfig()
+    assert default.refine.vote_sigma_deg == 3.0
+    assert default.for_network(1.5).refine.vote_sigma_deg == 1.5
+    assert default.for_network(4.0) == default.for_network(None) == default
+    off = dataclasses.replace(default, vote_sigma_from_validation=False)
+    assert off.for_network(1.5) == off
+
+    store = open_store(tiny_store)
+    for category, sigma in (("laptop", 1.5), ("drawer", 3.0)):
+        video = store.videos("test", category)[0].video_id
+        tracker = PpfTracker(checkpoints=str(folder))
+        run_episode(tracker, store, video, frame_stride=4)
+        assert tracker._tracker.cfg.refine.vote_sigma_deg == sigma
