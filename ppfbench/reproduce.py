@@ -121,10 +121,10 @@ def store_config(profile: str, dataset: str, store: Path, with_train: bool) -> G
     full = profile_config(profile, dataset)
     if with_train or _recorded_config(store) == to_json(to_dict(full)):
         return full
-    return test_split_only(full)
+    return without_train_split(full)
 
 
-def test_split_only(cfg: GeneratorConfig) -> GeneratorConfig:
+def without_train_split(cfg: GeneratorConfig) -> GeneratorConfig:
     """``cfg`` without its train split's videos (its videos per instance kept, on which the
     indices of a robot's test videos depend)."""
     return replace(cfg, train=replace(cfg.train, instances=0))

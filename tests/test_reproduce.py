@@ -151,7 +151,7 @@ def test_a_store_without_its_train_split_has_the_same_test_videos(tmp_path) -> N
     from datasets.config import SplitPlan
     from datasets.generate import generate, plan_jobs
     from datasets.store import open_store
-    from ppfbench.reproduce import store_config, test_split_only
+    from ppfbench.reproduce import store_config, without_train_split
 
     for ds, category in (("pm_videos", "laptop"), ("robotarm_videos", "panda")):
         full = replace(
@@ -160,7 +160,7 @@ def test_a_store_without_its_train_split_has_the_same_test_videos(tmp_path) -> N
             train=SplitPlan(1, 2, 3),
             test=SplitPlan(1, 1, 3),
         )
-        part = test_split_only(full)
+        part = without_train_split(full)
         jobs = {j.video_id: j for j in plan_jobs(full, tmp_path / "a")[1] if j.split == "test"}
         kept = {j.video_id: j for j in plan_jobs(part, tmp_path / "a")[1]}
         assert set(kept) == set(jobs) and {j.split for j in kept.values()} == {"test"}
