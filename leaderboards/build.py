@@ -11,6 +11,8 @@ OUT/<table>.md|.csv|.html           table1, table2 (pm_videos), table3 (reart_vi
                                     of them): whichever datasets are present
 OUT/means.md                        means over category-parts per dataset and method
                                     (:mod:`leaderboards.means`), beside the paper's row
+OUT/versus_icp.md                   each honest method against icp, category by category
+                                    (:mod:`leaderboards.versus`)
 OUT/plots/<kind>_<dataset>.png      drift, errors, accuracy
 ```
 
@@ -45,6 +47,7 @@ from leaderboards.paths import shown_run
 from leaderboards.plots import write_plots
 from leaderboards.reported import load_reported
 from leaderboards.tables import build_tables
+from leaderboards.versus import VERSUS, versus_markdown
 from leaderboards.writers import write_table
 
 INDEX = "index.md"
@@ -173,6 +176,7 @@ def index_markdown(
         links = " · ".join(f"[{ext}]({t.name}.{ext})" for ext in ("md", "csv", "html"))
         lines.append(f"- {t.title}: {links}")
     lines.append(f"- Means over category-parts, per dataset and method: [md]({MEANS})")
+    lines.append(f"- Honest methods against icp, category by category: [md]({VERSUS})")
     nested = sorted(p.parent.name for p in Path(out).glob(f"*/{INDEX}"))
     if nested:  # e.g. reproduce's stride4/: the same tables at --frame-stride 4
         lines += ["", "## Other leaderboards", ""]
@@ -246,6 +250,8 @@ def write_leaderboards(
         written += write_table(table, shown, out)
     (out / MEANS).write_text(means_markdown(summary, load_reported()), encoding="utf-8")
     written.append(out / MEANS)
+    (out / VERSUS).write_text(versus_markdown(summary), encoding="utf-8")
+    written.append(out / VERSUS)
     plots = write_plots(per_frame, out / "plots", executor)
     index = out / INDEX
     index.write_text(index_markdown(tables, plots, shown, out, recordings), encoding="utf-8")

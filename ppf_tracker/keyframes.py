@@ -30,7 +30,7 @@ the paper states no minimum): with the surface distance the rule took nearly eve
 PM-Videos, so each frame's small error became the next reference and the model grew with it, as
 with no keyframes at all. Keeping a reference for at least 1/3 s (5 frames at 15 frames/s, 2 at
 stride 4) keeps the energy test and lets the pose be voted against an older, settled reference
-(the figures that chose it: README "PPF-Tracker"). A time rather than a frame count, so that a
+(the figures that chose it: docs/PPF_TRACKER.md). A time rather than a frame count, so that a
 strided video keeps a reference for as long. The robot keeps the paper's rule.
 
 Why directed (observed to model) and not symmetric: the symmetric sum also counts model points

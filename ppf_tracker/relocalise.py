@@ -33,7 +33,7 @@ class RelocaliseConfig:
 
     Attributes:
         enabled: search at every frame (off by default: on validation videos it lost more
-            parts than it found again; README "PPF-Tracker" has the figures).
+            parts than it found again; docs/PPF_TRACKER.md has the figures).
         surface_m: a model point within this of the measured depth at its pixel is on the
             observed surface, metres.
         front_m: a model point nearer than the measured depth by more than this is in space the

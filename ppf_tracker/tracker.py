@@ -113,7 +113,7 @@ class TrackerConfig:
             discounts a far vote. A vote that breaks a joint of the part (with its neighbours
             where they are, a joint point more than ``takeover_joint_m`` off, root mean square)
             is not taken: a drawer's steady wrong vote turns it in its cabinet. Off: with the
-            vote's wider Cauchy weight it changed little (README "PPF-Tracker").
+            vote's wider Cauchy weight it changed little (docs/PPF_TRACKER.md).
         pairs_per_part: point pairs voted per part and frame.
         min_part_points: a part with fewer assigned points keeps its previous pose.
         model_points: at most this many points of one observation in a part model (the first
@@ -129,7 +129,7 @@ class TrackerConfig:
             last estimate moved on by this fraction of its last frame-to-frame motion, in its
             own frame (0: from the last estimate). The segmentation, the vote windows and the
             refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
-            is followed instead of left behind (README "PPF-Tracker" has the validation
+            is followed instead of left behind (docs/PPF_TRACKER.md has the validation
             figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
@@ -197,7 +197,7 @@ class TrackerConfig:
 
         Chosen on PM-Videos' validation videos: laptops, scissors and dishwashers (sigma 1.61,
         1.12 and 2.67 with the committed checkpoints) came down at stride 1; weaker votes where
-        the error is larger made ReArt-Videos worse (README "PPF-Tracker" has the figures).
+        the error is larger made ReArt-Videos worse (docs/PPF_TRACKER.md has the figures).
         """
         if not self.vote_sigma_from_validation or validation_rotation_deg is None:
             return self
@@ -235,7 +235,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   (the 10 videos of a seed-1 store's test split): mean over links 14.52 -> 12.33 at
     #   stride 1, 27.64 -> 22.16 at stride 4 (base 1.27 -> 1.31 and 1.89 -> 2.18). PM-Videos
     #   (60 videos) keeps 1: the eyeglasses rose from 7.04 to 9.62, the mean over categories
-    #   3.69 -> 3.89 (README "PPF-Tracker" has the table).
+    #   3.69 -> 3.89 (docs/PPF_TRACKER.md has the table).
     "reart_videos": {
         "tracker": {"velocity": 0.0, "reanchor_frames": 10},
         "refine": {
@@ -252,8 +252,8 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   the support plane every frame (``level_root``; those 10 videos, sampling seeds 0-3)
     #   took the base from 2.31 to 1.27 degrees at stride 1 and from 2.82 to 1.85 at stride
     #   4 (``static``: 2.18), the mean over links from 15.66 to 16.20 and from 32.54 to
-    #   31.47; at frame 0 only: base 1.35 and 2.15, links 15.68 and 33.34 (README
-    #   "PPF-Tracker"). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
+    #   31.47; at frame 0 only: base 1.35 and 2.15, links 15.68 and 33.34
+    #   (docs/PPF_TRACKER.md). On ReArt-Videos the plane is often a part's own face (box: 7.82 ->
     #   9.05 degrees at frame 0 only), so it is off there; PM-Videos' crops hold no support.
     #   The keyframe energy to the model's surface (``KeyframeConfig.distance``, the default
     #   elsewhere) made the links take a keyframe at 75 of 99 frames on average (seeds 1

@@ -762,10 +762,44 @@ def test_means_weigh_every_category_part_the_same_and_stand_beside_the_paper(sum
     assert "| PPF-Tracker, reported (paper) |" in text
 
 
+def test_each_honest_method_stands_against_icp_category_by_category(summary):
+    from leaderboards.versus import versus_baseline, versus_markdown
+
+    rows = summary.to_dict("records") + [
+        # laptop: below icp in rotation on both parts, above in translation on the lid
+        _summary_row("ppf", False, "laptop", 0, "base", 1.0, 0.010, 50.0, lost_any_share=0.25),
+        _summary_row("ppf", False, "laptop", 1, "lid", 2.0, 0.050, 50.0, lost_any_share=0.25),
+        # drawer: icp is absent, so it is not compared
+        _summary_row("ppf", False, "drawer", 0, "body", 9.0, 0.1, 1.0),
+        # another dataset without icp is left out
+        _summary_row("ppf", False, "box", 0, "body", 1.0, 0.01, 1.0, dataset="reart_videos"),
+    ]  # fmt: skip
+    table = versus_baseline(pd.DataFrame(rows))
+    assert list(table["method"]) == ["ppf"]  # not the privileged oracle, not icp itself
+    r = table.iloc[0]
+    assert (r.dataset, r.category, r.n_parts) == ("pm_videos", "laptop", 2)
+    assert r.rot_err_deg == pytest.approx(1.5) and r.base_rot_err_deg == pytest.approx(2.895)
+    assert r.trans_err_cm == pytest.approx(3.0) and r.base_trans_err_cm == pytest.approx(2.895)
+    assert r.below_rot and not r.below_trans
+    assert r.parts_below_both == 1  # the base; the lid's 5.0 cm is above icp's 4.56
+    assert r.lost_any_share == 0.25 and r.base_lost_any_share == 0.5
+    text = versus_markdown(pd.DataFrame(rows))
+    assert "| ppf | 1 of 1 | 0 of 1 | 0 of 1 | 1 of 2 |" in text
+    icp_rot, icp_trans = f"{r.base_rot_err_deg:.2f}", f"{r.base_trans_err_cm:.2f}"
+    assert (
+        f"| ppf | laptop | 1.50 (below) | {icp_rot} | 3.00 (**not below**) | {icp_trans} | "
+        "0.25 | 0.50 |"
+    ) in text
+    assert "## reart_videos" not in text
+    assert "No dataset holds" in versus_markdown(pd.DataFrame(rows[4:]))
+
+
 def test_written_leaderboards_hold_the_means_linked_from_the_index(results_dir, tmp_path):
     out = tmp_path / "lb"
-    assert out / "means.md" in write_leaderboards([results_dir], out)
-    assert "(means.md)" in (out / "index.md").read_text(encoding="utf-8")
+    written = write_leaderboards([results_dir], out)
+    assert out / "means.md" in written and out / "versus_icp.md" in written
+    index = (out / "index.md").read_text(encoding="utf-8")
+    assert "(means.md)" in index and "(versus_icp.md)" in index
     assert "## pm_videos" in (out / "means.md").read_text(encoding="utf-8")
 
 
