@@ -216,7 +216,18 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # store seed), mean rotation error over the categories (or the robot's links), stride 1:
     # - ReArt-Videos (20 videos): a tight kinematic sigma (4 mm) and no root-motion prior,
     #   6.4 degrees against 7.3 with the defaults (stride 4: 8.2 against 8.0); dropping the
-    #   support plane made it 9.0.
+    #   support plane made it 9.0. Measured again with everything else as it is now
+    #   (2026-12-23; the 60 videos of the stores of seeds 0-2 below), the root-motion prior
+    #   (RefineConfig's 30 deg/s, 0.3 m/s) is back on: mean over categories 4.37 -> 3.99
+    #   degrees at stride 1 (44 of the 60 videos better, scissors 6.02 -> 4.88, every category
+    #   lower; 2 videos lost either way) and 5.01 -> 4.98 at stride 4 (39 better; a part lost
+    #   in 6 videos instead of 4: two scissors videos newly lost). 15 deg/s gave 6.97 and
+    #   5.12, 60 deg/s 4.08 and 5.99. Without it the refined pose is the frame's vote (on a
+    #   scissors validation video within a degree of it in every frame, the votes 0.5-26
+    #   degrees off from one frame to the next); with it the root part's vote is weighed
+    #   against where the part was. A tighter ICP start gate (10 and 5 degrees instead of 20)
+    #   gave 4.25 and 4.31 at stride 1 with more scissors videos lost (3 and 4 of 12, against
+    #   1), so the gate stays.
     #   Predicting the child parts (``velocity`` 0.5) tied there (6.23 -> 6.58 degrees at
     #   stride 1, 8.16 -> 7.86 at stride 4), so ReArt-Videos keeps the last estimate.
     #   Re-anchoring the part frames to the centre votes after 10 frames (``reanchor_frames``)
@@ -238,11 +249,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   3.69 -> 3.89 (docs/PPF_TRACKER.md has the table).
     "reart_videos": {
         "tracker": {"velocity": 0.0, "reanchor_frames": 10},
-        "refine": {
-            "kin_sigma_m": 0.004,
-            "root_motion_deg_per_s": None,
-            "vote_cauchy": 2.0,
-        },
+        "refine": {"kin_sigma_m": 0.004, "vote_cauchy": 2.0},
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
     #   moves in the image; 3 deg/s and 3 cm/s with the support plane dropped took the base
