@@ -217,7 +217,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # - ReArt-Videos (20 videos): a tight kinematic sigma (4 mm) and no root-motion prior,
     #   6.4 degrees against 7.3 with the defaults (stride 4: 8.2 against 8.0); dropping the
     #   support plane made it 9.0. Measured again with everything else as it is now
-    #   (2026-12-23; the 60 videos of the stores of seeds 0-2 below), the root-motion prior
+    #   (2026-12-23; the 60 videos of the Cauchy scale's choice below), the root-motion prior
     #   (RefineConfig's 30 deg/s, 0.3 m/s) is back on: mean over categories 4.37 -> 3.99
     #   degrees at stride 1 (44 of the 60 videos better, scissors 6.02 -> 4.88, every category
     #   lower; 2 videos lost either way) and 5.01 -> 4.98 at stride 4 (39 better; a part lost

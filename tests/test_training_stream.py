@@ -117,3 +117,41 @@ def test_cuda_without_a_gpu_is_one_sentence(tiny_store, tmp_path) -> None:
     cfg = TrainConfig(**{**TINY.__dict__, "device": "cuda", "source": "store"})
     with pytest.raises(TrainingError, match="no CUDA device"):
         train_category(open_store(tiny_store), "laptop", tmp_path / "x.pt", cfg)
+
+
+def test_render_workers_die_with_a_killed_training(tiny_store) -> None:
+    """kill -9 of the training process ends its render workers too (they used to render on)."""
+    import subprocess
+    import sys
+    import time
+
+    import psutil
+
+    script = (
+        "import sys, time\n"
+        "from datasets.store import open_store\n"
+        "from datasets.training_frames import FrameSource\n"
+        "from ppf_tracker.training_stream import SampleStream\n"
+        "attrs = open_store(sys.argv[1]).attrs\n"
+        "ids = attrs['splits']['laptop']['train']\n"
+        "parts = tuple(FrameSource(attrs, 'laptop').draw(0, 0, 1).parts)\n"
+        "stream = SampleStream(attrs, 'laptop', ids, parts, 0, 2, workers=2)\n"
+        "stream.take(1)\n"
+        "print('ready', flush=True)\n"
+        "time.sleep(120)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, str(tiny_store)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        kids = psutil.Process(proc.pid).children(recursive=True)
+        workers = [k for k in kids if "spawn_main" in " ".join(k.cmdline())]
+        assert len(workers) >= 2, [k.cmdline() for k in kids]
+    finally:
+        proc.kill()
+        proc.wait()
+    t0 = time.monotonic()
+    _, alive = psutil.wait_procs(workers, timeout=15)
+    waited = time.monotonic() - t0
+    assert not alive, f"{[p.cmdline() for p in alive]} outlived the training by {waited:.0f} s"
