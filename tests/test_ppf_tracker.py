@@ -525,3 +525,37 @@ def test_the_vote_sigma_is_the_networks_validation_error_where_that_is_smaller(
         tracker = PpfTracker(checkpoints=str(folder))
         run_episode(tracker, store, video, frame_stride=4)
         assert tracker._tracker.cfg.refine.vote_sigma_deg == sigma
+
+
+def test_the_motion_prior_holds_roots_and_children_only_when_asked(tiny_store, checkpoints):
+    """``root_motion_*`` weighs the root's motion by its sigmas times the frames' time step;
+    children get none unless ``child_motion_scale`` gives them sigmas that many times larger."""
+    import dataclasses
+
+    from harness.episode import initial_state
+    from ppf_tracker.kinematics import Joint
+    from ppf_tracker.refine import sigma_weights
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta = next(m for m in store.videos("test") if m.category == "laptop")
+    init = initial_state(store, meta.video_id)
+    joints = [
+        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
+        for i, j in enumerate(meta.joints)
+    ]
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
+    base = TrackerConfig()
+    for scale in (None, 4.0):
+        cfg = dataclasses.replace(
+            base, refine=dataclasses.replace(base.refine, child_motion_scale=scale)
+        )
+        tracker = PPFTracker(ckpt, cfg)
+        points = store.read(meta.video_id, "obs/points", [0])[0]
+        tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
+        weights = tracker._motion_weights(0.5)  # half a second after frame 0
+        rates = cfg.refine.root_motion_deg_per_s, cfg.refine.root_motion_m_per_s
+        root = sigma_weights(rates[0] * 0.5, rates[1] * 0.5)
+        np.testing.assert_allclose(weights[0], root)
+        child = np.zeros(6) if scale is None else root / scale
+        np.testing.assert_allclose(weights[1], child)
