@@ -25,9 +25,10 @@ $(VENV)/.installed: pyproject.toml
 	$(PY) -m pip install -q -e '.[dev]'
 	@touch $@
 
-# Two pytest workers (pytest-xdist): both cores of the 2-core machines this targets.
+# Two pytest workers (pytest-xdist): both cores of the 2-core machines this targets; tests of
+# one xdist_group (those sharing fixed paths) run on one worker.
 test: setup
-	$(VENV)/bin/pytest -n 2
+	$(VENV)/bin/pytest -n 2 --dist loadgroup
 
 lint: setup
 	$(VENV)/bin/ruff check .

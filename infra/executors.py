@@ -27,16 +27,24 @@ def die_with_parent() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
     except (OSError, AttributeError):
         pass
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def worker_dies_with_parent() -> None:
+    """:func:`die_with_parent` in a multiprocessing worker (a pool's initialiser), which also
+    ends at once where its parent ended before the signal was set (it would never come). Not
+    for ``preexec_fn``: a process forked by a worker has the worker, not the worker's parent,
+    as its parent."""
+    die_with_parent()
     parent = multiprocessing.parent_process()
     if parent is not None and os.getppid() != parent.pid:
-        os._exit(1)  # the parent ended before the signal was set: it would never come
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+        os._exit(1)
 
 
 def single_threaded_worker() -> None:
     """Worker initialiser: one thread for numpy's BLAS and for torch, per process; the worker
     dies with its driver."""
-    die_with_parent()
+    worker_dies_with_parent()
     for var in _THREAD_VARS:
         os.environ[var] = "1"
     try:

@@ -17,7 +17,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 import numpy as np
 
 from datasets.training_frames import DrawnFrames, FrameSource
-from infra.executors import die_with_parent
+from infra.executors import worker_dies_with_parent
 from ppf_tracker.samples import Sample
 
 _SOURCE: FrameSource | None = None
@@ -43,12 +43,12 @@ def samples_of(drawn: DrawnFrames, part_names: tuple[str, ...]) -> list[Sample]:
 
 
 def _init_worker(store_attrs: dict, category: str, instances: list[str], parts) -> None:
-    """A render worker: one torch thread, ends with the training process (a killed ``ppfbench
-    train`` left its worker rendering on, measured), and the source of its draws."""
+    """A render worker: one torch thread, the source of its draws, and an end with the
+    training process (a killed ``ppfbench train`` used to leave its worker running)."""
     global _SOURCE, _PARTS
     import torch
 
-    die_with_parent()
+    worker_dies_with_parent()
     torch.set_num_threads(1)
     _SOURCE = FrameSource(store_attrs, category, instances)
     _PARTS = tuple(parts)

@@ -29,6 +29,10 @@ READERS = (
 )
 FAILING = ("test-quitter", "test-falsy-uses")
 
+# The plugin trackers read and write fixed paths (plugin_trackers.HINT and NOTES), so under
+# `make test`'s pytest-xdist workers every test of this file runs on one worker, one at a time.
+pytestmark = pytest.mark.xdist_group("plugin-tracker-fixed-paths")
+
 
 def _evaluate(store, out, methods, *extra):
     argv = [sys.executable, "-m", "ppfbench.cli", "evaluate", "--data", str(store)]
