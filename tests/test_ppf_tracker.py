@@ -54,6 +54,21 @@ def checkpoints(tiny_store, tmp_path_factory):
     return folder
 
 
+def _test_video_start(store, category: str):
+    """A category's first test video of ``store``: its metadata, initial state and joints (the
+    perturbed ``InitInfo`` axes), as a tracker's ``reset`` takes them."""
+    from harness.episode import initial_state
+    from ppf_tracker.kinematics import Joint
+
+    meta = next(m for m in store.videos("test") if m.category == category)
+    init = initial_state(store, meta.video_id)
+    joints = [
+        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
+        for i, j in enumerate(meta.joints)
+    ]
+    return meta, init, joints
+
+
 def test_a_few_training_steps_lower_the_loss(tiny_store) -> None:
     store = open_store(tiny_store)
     data = load_training_data(store, "laptop", SMALL)
@@ -173,19 +188,13 @@ def test_moving_a_part_frame_moves_its_origin_and_changes_no_fit(tiny_store, che
     disagreement and the joint search's placements at any poses are what they were, and the
     origin is where it was sent."""
     from geometry.rigid import apply, make_pose
-    from harness.episode import initial_state
-    from ppf_tracker.kinematics import Joint, constraint_residuals
+    from ppf_tracker.kinematics import constraint_residuals
     from ppf_tracker.refine import geometric_residuals
     from ppf_tracker.relocalise import RelocaliseConfig, joint_placements
     from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
-    meta = next(m for m in store.videos("test") if m.category == category)
-    init = initial_state(store, meta.video_id)
-    joints = [
-        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
-        for i, j in enumerate(meta.joints)
-    ]
+    meta, init, joints = _test_video_start(store, category)
     tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / f"{category}.pt"))
     cloud = store.read(meta.video_id, "obs/points", [3])[0].astype(np.float64)
     tracker.reset(
@@ -278,18 +287,11 @@ def test_the_root_is_levelled_on_the_floor_it_stands_on(tiny_store, checkpoints,
     keeps the given pose."""
     import dataclasses
 
-    from harness.episode import initial_state
-    from ppf_tracker.kinematics import Joint
     from ppf_tracker.lie import so3_exp
     from ppf_tracker.tracker import PPFTracker, TrackerConfig
 
     store = open_store(tiny_store)
-    meta = next(m for m in store.videos("test") if m.category == "laptop")
-    init = initial_state(store, meta.video_id)
-    joints = [
-        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
-        for i, j in enumerate(meta.joints)
-    ]
+    meta, init, joints = _test_video_start(store, "laptop")
     ups = store.read(meta.video_id, "gt/poses", [0, 1])[:, 0, :3, 2]  # the root's true up axis
 
     def with_floor(t: int) -> np.ndarray:
@@ -532,18 +534,11 @@ def test_the_motion_prior_holds_roots_and_children_only_when_asked(tiny_store, c
     children get none unless ``child_motion_scale`` gives them sigmas that many times larger."""
     import dataclasses
 
-    from harness.episode import initial_state
-    from ppf_tracker.kinematics import Joint
     from ppf_tracker.refine import sigma_weights
     from ppf_tracker.tracker import PPFTracker, TrackerConfig
 
     store = open_store(tiny_store)
-    meta = next(m for m in store.videos("test") if m.category == "laptop")
-    init = initial_state(store, meta.video_id)
-    joints = [
-        Joint(j.type, j.parent, j.child, init.axis_directions[i], init.axis_points[i])
-        for i, j in enumerate(meta.joints)
-    ]
+    meta, init, joints = _test_video_start(store, "laptop")
     ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
     base = TrackerConfig()
     for scale in (None, 4.0):
