@@ -61,8 +61,6 @@ class RefineConfig:
             times the time between the two frames (None: off). It decides only where the other
             terms are flat: a rotationally symmetric root (a robot's base) turned about its
             axis under the kinematic pull of its neighbours without it.
-        child_motion_scale: the same prior on every child part, its sigmas this many times the
-            root's (None: children have none; they move with their joints as well).
         damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
         model_points: at most this many points of a part's model enter the geometric term (an
             even stride through the model; the term is a mean, so its scale is unchanged).
@@ -80,7 +78,6 @@ class RefineConfig:
     vote_cauchy: float = 1.0
     root_motion_deg_per_s: float | None = 30.0
     root_motion_m_per_s: float = 0.3
-    child_motion_scale: float | None = None
     damping: float = 1e-6
     model_points: int = 600
 

@@ -679,11 +679,6 @@ class PPFTracker:
         weights[self._roots] = sigma_weights(
             cfg.root_motion_deg_per_s * dt, cfg.root_motion_m_per_s * dt
         )
-        if cfg.child_motion_scale is not None:
-            scale = cfg.child_motion_scale
-            weights[~self._roots] = sigma_weights(
-                scale * cfg.root_motion_deg_per_s * dt, scale * cfg.root_motion_m_per_s * dt
-            )
         return weights
 
     def _support(self, points: np.ndarray) -> Support | None:

@@ -529,28 +529,19 @@ def test_the_vote_sigma_is_the_networks_validation_error_where_that_is_smaller(
         assert tracker._tracker.cfg.refine.vote_sigma_deg == sigma
 
 
-def test_the_motion_prior_holds_roots_and_children_only_when_asked(tiny_store, checkpoints):
+def test_the_motion_prior_holds_the_root_and_leaves_the_children(tiny_store, checkpoints):
     """``root_motion_*`` weighs the root's motion by its sigmas times the frames' time step;
-    children get none unless ``child_motion_scale`` gives them sigmas that many times larger."""
-    import dataclasses
-
+    the children get no motion prior (they move with their joints as well)."""
     from ppf_tracker.refine import sigma_weights
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta, init, joints = _test_video_start(store, "laptop")
-    ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
-    base = TrackerConfig()
-    for scale in (None, 4.0):
-        cfg = dataclasses.replace(
-            base, refine=dataclasses.replace(base.refine, child_motion_scale=scale)
-        )
-        tracker = PPFTracker(ckpt, cfg)
-        points = store.read(meta.video_id, "obs/points", [0])[0]
-        tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
-        weights = tracker._motion_weights(0.5)  # half a second after frame 0
-        rates = cfg.refine.root_motion_deg_per_s, cfg.refine.root_motion_m_per_s
-        root = sigma_weights(rates[0] * 0.5, rates[1] * 0.5)
-        np.testing.assert_allclose(weights[0], root)
-        child = np.zeros(6) if scale is None else root / scale
-        np.testing.assert_allclose(weights[1], child)
+    tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "laptop.pt"))
+    points = store.read(meta.video_id, "obs/points", [0])[0]
+    tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
+    weights = tracker._motion_weights(0.5)  # half a second after frame 0
+    refine = tracker.cfg.refine
+    root = sigma_weights(refine.root_motion_deg_per_s * 0.5, refine.root_motion_m_per_s * 0.5)
+    np.testing.assert_allclose(weights[0], root)
+    np.testing.assert_allclose(weights[1], np.zeros(6))
