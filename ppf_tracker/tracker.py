@@ -270,9 +270,18 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   Keyframes at least a third of a second apart (``KeyframeConfig.min_interval_s``, the
     #   default elsewhere) took the mean over links from 16.75 to 17.37 degrees (the same 30
     #   runs; per seed -0.20, +1.44, +0.62), so the robot keeps the paper's rule there.
+    #   A tight kinematic sigma (4 mm, as ReArt-Videos'; 2026-12-24): on the 20 validation
+    #   videos (the test splits of paper stores of seeds 1 and 2) the mean over links went from
+    #   12.97 to 9.94 degrees at stride 1, a link lost in 15 of 20 videos instead of 17, every
+    #   moving link lower (panda_link7 29.9 -> 25.9); with the sampling seed 1 12.99 -> 10.34,
+    #   lost 18 -> 16. 2, 3 and 6 mm gave 11.56, 10.53 and 11.62. At stride 4: 22.62 -> 22.47
+    #   degrees (3 and 6 mm: 21.72, 22.50), 19 of 20 lost either way, translation 8.16 -> 8.42 cm.
+    #   The votes are the weak link of the robot (its network's validation rotation error is
+    #   13 degrees); a tighter chain carries the base's pose, which is good, down the arm.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every"},
         "refine": {
+            "kin_sigma_m": 0.004,
             "root_motion_deg_per_s": 3.0,
             "root_motion_m_per_s": 0.03,
             "vote_cauchy": 2.0,
