@@ -278,8 +278,15 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   degrees (3 and 6 mm: 21.72, 22.50), 19 of 20 lost either way, translation 8.16 -> 8.42 cm.
     #   The votes are the weak link of the robot (its network's validation rotation error is
     #   13 degrees); a tighter chain carries the base's pose, which is good, down the arm.
+    #   With it, predicting the child links by 0.7 of their last motion instead of 0.5
+    #   (``velocity``; the same 20 videos, sampling seeds 0 and 1): stride 4 22.47 -> 15.73 and
+    #   24.82 -> 19.12 degrees (lost 19 -> 18 and 20 -> 18 of 20, translation 8.42 -> 5.32 and
+    #   8.74 -> 6.46 cm), stride 1 9.94 -> 10.01 and 10.34 -> 11.10 (lost 15 -> 13, 16 -> 17):
+    #   a large gain where the links move far between frames for a small loss where they do not.
+    #   Tried with it and not kept: a Cauchy scale of 3 (10.01), 384 pairs per part (10.40),
+    #   an ICP start gate of 10 degrees (10.32; stride 1, seed 0).
     "robotarm_videos": {
-        "tracker": {"remove_support": True, "level_root": "every"},
+        "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.7},
         "refine": {
             "kin_sigma_m": 0.004,
             "root_motion_deg_per_s": 3.0,
