@@ -270,21 +270,13 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   Keyframes at least a third of a second apart (``KeyframeConfig.min_interval_s``, the
     #   default elsewhere) took the mean over links from 16.75 to 17.37 degrees (the same 30
     #   runs; per seed -0.20, +1.44, +0.62), so the robot keeps the paper's rule there.
-    #   A tight kinematic sigma (4 mm, as ReArt-Videos'; 2026-12-24): on the 20 validation
-    #   videos (the test splits of paper stores of seeds 1 and 2) the mean over links went from
-    #   12.97 to 9.94 degrees at stride 1, a link lost in 15 of 20 videos instead of 17, every
-    #   moving link lower (panda_link7 29.9 -> 25.9); with the sampling seed 1 12.99 -> 10.34,
-    #   lost 18 -> 16. 2, 3 and 6 mm gave 11.56, 10.53 and 11.62. At stride 4: 22.62 -> 22.47
-    #   degrees (3 and 6 mm: 21.72, 22.50), 19 of 20 lost either way, translation 8.16 -> 8.42 cm.
-    #   The votes are the weak link of the robot (its network's validation rotation error is
-    #   13 degrees); a tighter chain carries the base's pose, which is good, down the arm.
-    #   With it, predicting the child links by 0.7 of their last motion instead of 0.5
-    #   (``velocity``; the same 20 videos, sampling seeds 0 and 1): stride 4 22.47 -> 15.73 and
-    #   24.82 -> 19.12 degrees (lost 19 -> 18 and 20 -> 18 of 20, translation 8.42 -> 5.32 and
-    #   8.74 -> 6.46 cm), stride 1 9.94 -> 10.01 and 10.34 -> 11.10 (lost 15 -> 13, 16 -> 17):
-    #   a large gain where the links move far between frames for a small loss where they do not.
-    #   Tried with it and not kept: a Cauchy scale of 3 (10.01), 384 pairs per part (10.40),
-    #   an ICP start gate of 10 degrees (10.32; stride 1, seed 0).
+    #   A tight kinematic sigma (4 mm, as ReArt-Videos'; 2026-12-24) took the mean over links
+    #   of the 20 validation videos (test splits of paper stores of seeds 1 and 2) from 12.97
+    #   to 9.94 degrees at stride 1 (a tie at stride 4): the votes are the robot's weak link,
+    #   and a tighter chain carries the base's good pose down the arm. With it, predicting the
+    #   child links by 0.7 of their last motion instead of 0.5 took stride 4 from 22.47 to
+    #   15.73 degrees for a small loss at stride 1 (9.94 -> 10.01); both checked with a second
+    #   sampling seed, and the settings tried beside them, in docs/PPF_TRACKER.md.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.7},
         "refine": {
