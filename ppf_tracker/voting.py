@@ -17,11 +17,12 @@ pair weights ``(P,)``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from ppf_tracker.targets import BinSpec, bin_position
+from ppf_tracker.targets import BinSpec
 
 
 @dataclass(frozen=True)
@@ -47,12 +48,20 @@ class VoteConfig:
 
 def fibonacci_cap(n: int, half_angle: float, axis: np.ndarray) -> np.ndarray:
     """(n, 3) nearly uniform unit vectors within ``half_angle`` (radians) of the unit ``axis``."""
+    return _cap_about_z(n, half_angle) @ _frame_with_z(axis).T
+
+
+@functools.lru_cache(maxsize=64)
+def _cap_about_z(n: int, half_angle: float) -> np.ndarray:
+    """:func:`fibonacci_cap` about the z axis, read-only: every vote asks for the same few caps
+    (the coarse window, then the same shrinking refinement steps)."""
     i = np.arange(n) + 0.5
     z = 1 - i / n * (1 - np.cos(half_angle))
     phi = i * np.pi * (3 - np.sqrt(5))
     r = np.sqrt(np.maximum(0, 1 - z**2))
     cap = np.stack([r * np.cos(phi), r * np.sin(phi), z], -1)
-    return cap @ _frame_with_z(axis).T
+    cap.flags.writeable = False
+    return cap
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -78,10 +87,9 @@ def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tu
     n = prob.shape[1]
     mode = prob.argmax(1)
     rows = np.arange(len(prob))
-    logp = np.log(np.maximum(prob, 1e-12))
-    left = logp[rows, np.maximum(mode - 1, 0)]
-    right = logp[rows, np.minimum(mode + 1, n - 1)]
-    centre = logp[rows, mode]
+    # the log of just the three bins used (of the whole array it was most of the time)
+    near = np.stack([np.maximum(mode - 1, 0), mode, np.minimum(mode + 1, n - 1)], 1)
+    left, centre, right = np.log(np.maximum(prob[rows[:, None], near], 1e-12)).T
     curvature = left - 2 * centre + right
     shift = np.where(
         curvature < -1e-9, 0.5 * (left - right) / np.where(curvature < -1e-9, curvature, -1.0), 0.0
@@ -93,17 +101,31 @@ def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tu
 
 
 def _interp(prob: np.ndarray, values: np.ndarray, low: float, high: float) -> np.ndarray:
-    """Linear interpolation of each row's distribution at (P, M) values -> (P, M)."""
+    """Linear interpolation of each row's distribution at (P, M) values -> (P, M).
+
+    ``values`` is overwritten (every caller passes a fresh product). The arithmetic is
+    ``targets.bin_position``'s and a two-point blend's, done in place: on the (256, 300) arrays
+    of an up-axis vote the temporaries cost more than the arithmetic.
+    """
     n = prob.shape[1]
-    pos = bin_position(values, low, high, n)
+    pos = values
+    pos -= low
+    pos /= high - low
+    pos *= n  # targets.bin_position
     pos -= 0.5
     np.clip(pos, 0, n - 1 - 1e-9, out=pos)
     lo = pos.astype(np.int64)
-    frac = pos - lo
+    frac = np.subtract(pos, lo, out=pos)
     # flat indices of each row's bin (lo <= n - 2, so lo + 1 is always in the row)
     lo += (np.arange(len(prob)) * n).reshape((-1,) + (1,) * (lo.ndim - 1))
     flat = np.ascontiguousarray(prob).ravel()
-    return flat.take(lo) * (1 - frac) + flat.take(lo + 1) * frac
+    below = flat.take(lo)
+    lo += 1
+    above = flat.take(lo)
+    below *= 1 - frac
+    above *= frac
+    below += above
+    return below
 
 
 def vote_centre(
@@ -132,18 +154,26 @@ def vote_centre(
     b = _cross(d, a)
     theta = np.linspace(0, 2 * np.pi, cfg.circle_samples, endpoint=False)
     foot = p_i + mu[:, None] * d
-    votes = (
-        foot[:, None]
-        + nu[:, None, None]
-        * (np.cos(theta)[None, :, None] * a[:, None] + np.sin(theta)[None, :, None] * b[:, None])
-    ).reshape(-1, 3)
+    # foot + nu (cos a + sin b) per pair and angle, (P, samples, 3), in place
+    votes = np.cos(theta)[None, :, None] * a[:, None]
+    votes += np.sin(theta)[None, :, None] * b[:, None]
+    votes *= nu[:, None, None]
+    votes += foot[:, None]
+    votes = votes.reshape(-1, 3)
     vw = np.repeat(w, cfg.circle_samples)
     n_cells = int(np.ceil(2 * cfg.centre_window_m / cfg.voxel_m))
-    cell = np.floor((votes - reference + cfg.centre_window_m) / cfg.voxel_m).astype(np.int64)
-    inside = np.all((cell >= 0) & (cell < n_cells), axis=1)
+    grid = votes - reference  # the cell coordinates, in place: (v - ref + half width) / voxel
+    grid += cfg.centre_window_m
+    grid /= cfg.voxel_m
+    cell = np.floor(grid, out=grid).astype(np.int64)
+    # 0 <= cell < n_cells for all three axes, in one comparison: a negative cell read as
+    # unsigned is larger than any count
+    ok = cell.view(np.uint64) < n_cells
+    inside = ok[:, 0] & ok[:, 1] & ok[:, 2]
     if not inside.any() or vw[inside].sum() <= 0:
         return np.asarray(reference, dtype=np.float64).copy()
-    flat = (cell[inside, 0] * n_cells + cell[inside, 1]) * n_cells + cell[inside, 2]
+    kept = cell[inside]
+    flat = (kept[:, 0] * n_cells + kept[:, 1]) * n_cells + kept[:, 2]
     acc = np.bincount(flat, weights=vw[inside], minlength=n_cells**3)
     peak = np.array(np.unravel_index(int(acc.argmax()), (n_cells,) * 3))
     centre = reference - cfg.centre_window_m + (peak + 0.5) * cfg.voxel_m
