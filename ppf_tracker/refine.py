@@ -133,6 +133,9 @@ def fuse_model(
     return PartModel.from_points(np.concatenate([model.points, new]))
 
 
+_DIAG3 = np.arange(3)
+
+
 def _point_jacobian(y: np.ndarray, pivot: np.ndarray) -> np.ndarray:
     """(N, 3) posed points -> (N, 3, 6) Jacobian of ``y`` under the increment ``delta`` applied
     about ``pivot`` (3,): ``y -> pivot + exp(omega) (y - pivot) + v``."""
@@ -158,10 +161,12 @@ def point_normal_equations(
     wq = w[:, None] * q
     second = wq.T @ q  # sum w q q^T
     h = np.zeros((6, 6))
-    h[:3, :3] = np.trace(second) * np.eye(3) - second
-    h[:3, 3:] = skew(wq.sum(0))
+    h[:3, :3] = -second
+    h[_DIAG3, _DIAG3] += np.trace(second)
+    s0, s1, s2 = wq.sum(0)
+    h[:3, 3:] = ((0.0, -s2, s1), (s2, 0.0, -s0), (-s1, s0, 0.0))  # lie.skew of the sum
     h[3:, :3] = -h[:3, 3:]
-    h[3:, 3:] = w.sum() * np.eye(3)
+    h[_DIAG3 + 3, _DIAG3 + 3] = w.sum()
     m = wq.T @ r  # sum w q r^T, whose antisymmetric part is sum w q x r
     g = np.zeros(6)
     g[:3] = m[1, 2] - m[2, 1], m[2, 0] - m[0, 2], m[0, 1] - m[1, 0]
@@ -290,10 +295,12 @@ def _linearise(
     h = np.zeros((6 * n_parts, 6 * n_parts))
     g = np.zeros(6 * n_parts)
     energy = 0.0
-    vote_offsets = _offsets(poses, votes)
-    moved = (
-        _offsets(poses, previous) if previous is not None and motion_weights is not None else None
-    )
+    if previous is not None and motion_weights is not None:
+        # from the votes and from the previous estimates in one call (scipy's cost is per call)
+        both = _offsets(np.concatenate([poses, poses]), np.concatenate([votes, previous]))
+        vote_offsets, moved = both[:n_parts], both[n_parts:]
+    else:
+        vote_offsets, moved = _offsets(poses, votes), None
     for k in range(n_parts):
         s = slice(6 * k, 6 * k + 6)
         r, y = geometric_residuals(
