@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from infra.executors import die_with_parent
+from infra.memory import MALLOC_ENV
 from trackers.methods import process_host
 from trackers.protocol import PRIVILEGED_INPUTS, InitInfo, Observation, PartEstimates
 from trackers.wire import WireError, receive, send
@@ -129,6 +130,7 @@ class TrackerProcess:
         env = {k: os.environ[k] for k in kept if k in os.environ}
         python = python or sys.executable
         env.update(TMPDIR=self._scratch, XDG_CACHE_HOME=self._scratch, MPLCONFIGDIR=self._scratch)
+        env.update(MALLOC_ENV)  # each frame's arrays reuse the last frame's memory (infra.memory)
         command = [python, "-m", "trackers.worker"]
         if sandbox:
             env["PYTHON"] = python

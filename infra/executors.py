@@ -15,6 +15,8 @@ import signal
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
+from infra.memory import MALLOC_ENV, keep_freed_memory
+
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 EXECUTORS = ("local", "ray")
 _PR_SET_PDEATHSIG = 1
@@ -42,9 +44,10 @@ def worker_dies_with_parent() -> None:
 
 
 def single_threaded_worker() -> None:
-    """Worker initialiser: one thread for numpy's BLAS and for torch, per process; the worker
-    dies with its driver."""
+    """Worker initialiser: one thread for numpy's BLAS and for torch, per process; freed memory
+    kept for reuse (:mod:`infra.memory`); the worker dies with its driver."""
     worker_dies_with_parent()
+    keep_freed_memory()
     for var in _THREAD_VARS:
         os.environ[var] = "1"
     try:
@@ -94,7 +97,7 @@ class RayExecutor(Executor):
         self._ray = ray
         self._max_retries = max_retries
         self._owns_cluster = False
-        runtime_env = {"env_vars": {var: "1" for var in _THREAD_VARS}}
+        runtime_env = {"env_vars": {**{var: "1" for var in _THREAD_VARS}, **MALLOC_ENV}}
         if not ray.is_initialized():
             kwargs: dict = {
                 "include_dashboard": False,

@@ -18,6 +18,7 @@ import numpy as np
 
 from datasets.training_frames import DrawnFrames, FrameSource
 from infra.executors import worker_dies_with_parent
+from infra.memory import keep_freed_memory
 from ppf_tracker.samples import Sample
 
 _SOURCE: FrameSource | None = None
@@ -49,6 +50,7 @@ def _init_worker(store_attrs: dict, category: str, instances: list[str], parts) 
     import torch
 
     worker_dies_with_parent()
+    keep_freed_memory()  # its frames' image-sized temporaries reuse the last frame's memory
     torch.set_num_threads(1)
     _SOURCE = FrameSource(store_attrs, category, instances)
     _PARTS = tuple(parts)

@@ -15,6 +15,8 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from infra.memory import keep_freed_memory
+
 warnings.filterwarnings("ignore", message="Failed to find system libvulkan")
 
 
@@ -878,6 +880,7 @@ def _on_interrupt(signum, frame) -> None:
 def main() -> None:
     """Console entry point; Ctrl-C ends a command with one line (the workers ignore it and end
     with the driver)."""
+    keep_freed_memory()  # the serial runs of this process reuse their image-sized temporaries
     signal.signal(signal.SIGINT, _on_interrupt)
     try:
         app()
