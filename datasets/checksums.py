@@ -22,8 +22,9 @@ WHOLE = frozenset({"gt/object_pose", "gt/canonical_points"})
 
 
 def digest(frame: np.ndarray) -> str:
-    """The checksum of one frame (any shape and dtype)."""
-    return hashlib.blake2b(np.ascontiguousarray(frame).tobytes(), digest_size=8).hexdigest()
+    """The checksum of one frame (any shape and dtype): hashed from the array's own buffer, the
+    same bytes ``tobytes()`` would copy out first."""
+    return hashlib.blake2b(np.ascontiguousarray(frame).data, digest_size=8).hexdigest()
 
 
 def video_checksums(obs: Mapping[str, np.ndarray], gt: Mapping[str, np.ndarray]) -> dict:
