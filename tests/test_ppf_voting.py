@@ -84,3 +84,33 @@ def test_a_pair_of_coincident_points_casts_no_centre_vote() -> None:
     )
     np.testing.assert_allclose(got, drop, atol=1e-12)
     assert np.linalg.norm(got - centre) < 0.002 and np.linalg.norm(clean - centre) < 0.002
+
+
+def test_the_distribution_interpolation_matches_numpy_interp_and_keeps_the_distributions() -> None:
+    """``_interp`` (done in place on its values) against ``np.interp`` of each row over the bin
+    centres, clamped to the first and last bins' values beyond them."""
+    from ppf_tracker.voting import _interp
+
+    rng = np.random.default_rng(3)
+    prob = rng.dirichlet(np.ones(48), 20)
+    values = rng.uniform(-1.0, 1.0, (20, 300))
+    values[:, :3] = [-1.0, 1.0, 0.0]  # the ends and the middle
+    kept = prob.copy()
+    got = _interp(prob, values.copy(), -1.0, 1.0)
+    centres = -1.0 + (np.arange(48) + 0.5) * 2.0 / 48
+    want = np.stack([np.interp(v, centres, p) for v, p in zip(values, prob, strict=True)])
+    # beyond the last centre the position is clipped 1e-9 bins short of it: 1e-9 of a bin step
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(prob, kept)
+
+
+def test_the_sub_bin_mode_is_exact_for_a_sampled_gaussian() -> None:
+    from ppf_tracker.voting import _mode_subbin
+
+    centres = (np.arange(40) + 0.5) / 40  # bins of [0, 1)
+    modes = np.array([0.3012, 0.5, 0.7777])
+    prob = np.exp(-0.5 * ((centres[None] - modes[:, None]) / 0.05) ** 2)
+    prob /= prob.sum(1, keepdims=True)
+    got, mass = _mode_subbin(prob, 0.0, 1.0)
+    np.testing.assert_allclose(got, modes, atol=1e-9)
+    assert np.all((mass > 0.5) & (mass <= 1.0))
