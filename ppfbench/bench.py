@@ -158,52 +158,80 @@ def print_generation_stages(table: dict[str, dict[str, float]]) -> None:
         print(f"  {name:<30}" + "".join(f"{row[c]:10.1f}" for c in columns))
 
 
-def _track_one(args: tuple[str, str, str]) -> dict:
-    """In a fresh process: one method on every test video of a store; times and peak memory."""
-    import resource
-
+def _track_video(args: tuple[str, str, str]) -> tuple[str, np.ndarray, list[dict]]:
+    """In a method's own process: one video; its category, step times (ns, frame 0's reset
+    left out) and the tracker's per-stage times, if it keeps them."""
     from datasets.store import open_store
     from harness.episode import run_episode
-    from metrics import timing_summary
     from trackers.methods import make_tracker
 
-    store_path, method, _ = args
+    store_path, method, video_id = args
     store = open_store(store_path)
-    step_ns, stages = [], []
-    for info in store.videos(split="test"):
-        tracker = make_tracker(method)
-        result = run_episode(tracker, store, info.video_id)
-        step_ns.append((info.category, result.step_ns[1:]))
-        stages += [(info.category, f) for f in getattr(tracker, "stage_frames", [])]
+    tracker = make_tracker(method)
+    result = run_episode(tracker, store, video_id)
+    stages = list(getattr(tracker, "stage_frames", []))
+    return store.video(video_id).category, np.asarray(result.step_ns[1:]), stages
+
+
+def _peak_rss_mib(_: object = None) -> float:
+    """This process's peak resident memory, MiB."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _summary_row(method: str, videos: list[tuple[str, np.ndarray, list[dict]]], peak: float):
+    """One method's row: per category the step-time summary and the median of every stage."""
+    from metrics import timing_summary
+
     by_category, stage_ms = {}, {}
-    for category in sorted({c for c, _ in step_ns}):
-        ns = np.concatenate([s for c, s in step_ns if c == category])
-        by_category[category] = timing_summary(ns)
-        frames = [f for c, f in stages if c == category]
+    for category in sorted({c for c, _, _ in videos}):
+        by_category[category] = timing_summary(
+            np.concatenate([s for c, s, _ in videos if c == category])
+        )
+        frames = [f for c, _, fs in videos if c == category for f in fs]
         if frames:
             stage_ms[category] = {k: float(np.median([f[k] for f in frames])) for k in frames[0]}
             stage_ms[category]["sum_of_medians"] = float(sum(stage_ms[category].values()))
             stage_ms[category]["median_total"] = by_category[category]["median_ms"]
-    peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    row = {"method": method, "categories": by_category, "peak_rss_mib": round(peak_mib, 1)}
+    row = {"method": method, "categories": by_category, "peak_rss_mib": round(peak, 1)}
     if stage_ms:
         row["stage_median_ms"] = stage_ms
     return row
 
 
 def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
-    """Per method and category: median and p95 ms per step, peak memory (one process each,
-    one method at a time, so nothing else competes for the cores)."""
+    """Per method and category: median and p95 ms per step, peak memory.
+
+    Each method runs in a process of its own (one thread for numpy and torch, as in the
+    harness's workers), one video at a time and one method at a time, so nothing else competes
+    for the cores; the methods take turns video by video (the order rotating), so a change in
+    the shared machine's speed weighs on every method alike and the ratios of one run hold."""
     with tempfile.TemporaryDirectory() as tmp:
         store = Path(tmp) / "bench.zarr"
         cfg = profile_config("quick", train=SplitPlan(0, 1, frames), test=SplitPlan(2, 1, frames))
         generate(cfg, store)
-        rows = []
+        from datasets.store import open_store
+
+        video_ids = [v.video_id for v in open_store(store).videos(split="test")]
         ctx = multiprocessing.get_context("spawn")
-        for method in methods:
-            # one thread each for numpy and torch, as in the harness's workers
-            with ProcessPoolExecutor(1, mp_context=ctx, initializer=single_threaded_worker) as pool:
-                rows.append(pool.submit(_track_one, (str(store), method, "")).result())
+        pools = {
+            m: ProcessPoolExecutor(1, mp_context=ctx, initializer=single_threaded_worker)
+            for m in methods
+        }
+        try:
+            done: dict[str, list] = {m: [] for m in methods}
+            for i, video_id in enumerate(video_ids):
+                for m in methods[i % len(methods) :] + methods[: i % len(methods)]:
+                    done[m].append(
+                        pools[m].submit(_track_video, (str(store), m, video_id)).result()
+                    )
+            rows = [
+                _summary_row(m, done[m], pools[m].submit(_peak_rss_mib).result()) for m in methods
+            ]
+        finally:
+            for pool in pools.values():
+                pool.shutdown()
     for row in rows:
         for category, t in row["categories"].items():
             print(
