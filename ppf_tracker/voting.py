@@ -46,6 +46,10 @@ class VoteConfig:
     up_candidates: int = 300
 
 
+_BLOCK = 64
+"""Up-axis candidates scored at a time (see ``vote_orientation``)."""
+
+
 def fibonacci_cap(n: int, half_angle: float, axis: np.ndarray) -> np.ndarray:
     """(n, 3) nearly uniform unit vectors within ``half_angle`` (radians) of the unit ``axis``."""
     return _cap_about_z(n, half_angle) @ _frame_with_z(axis).T
@@ -221,7 +225,15 @@ def vote_orientation(
     window = np.deg2rad(cfg.rotation_window_deg)
 
     def up_score(cands: np.ndarray) -> np.ndarray:
-        return weights @ _interp(alpha_prob, d @ cands.T, -1.0, 1.0)
+        # in blocks of candidates whose (P, block) temporaries stay in the core's cache: the
+        # coarse vote's 300 at once made arrays of 600 KB, which took 3.5 times as long per
+        # candidate as half as many pairs did
+        return np.concatenate(
+            [
+                weights @ _interp(alpha_prob, d @ cands[i : i + _BLOCK].T, -1.0, 1.0)
+                for i in range(0, len(cands), _BLOCK)
+            ]
+        )
 
     cands = fibonacci_cap(cfg.up_candidates, window, reference[:, 2])
     spacing = window * np.sqrt(4.0 / cfg.up_candidates)
