@@ -19,7 +19,12 @@ def box_distance(points: np.ndarray, poses: np.ndarray, extents: np.ndarray) -> 
         (N, K) float64 metres.
     """
     rot, trans = poses[:, :3, :3], poses[:, :3, 3]
-    local = np.einsum("kji,knj->kni", rot, points[None, :, :] - trans[:, None, :])  # R^T (p - t)
+    # R^T (p - t), summed over j in einsum's order ("kji,knj->kni" gives the same bits) but
+    # without einsum's generic loop, three times slower on (8, 3072, 3)
+    rel = points[None, :, :] - trans[:, None, :]
+    local = rel[..., 0:1] * rot[:, None, 0, :]
+    local += rel[..., 1:2] * rot[:, None, 1, :]
+    local += rel[..., 2:3] * rot[:, None, 2, :]
     outside = np.maximum(np.abs(local) - extents[:, None, :] / 2, 0.0)
     return np.linalg.norm(outside, axis=-1).T
 
