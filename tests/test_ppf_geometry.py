@@ -142,3 +142,27 @@ def test_least_spread_directions_match_eigh_and_survive_degenerate_neighbourhood
     dots = np.abs(np.einsum("ij,ij->i", got, vectors[:, :, 0]))[unique]
     np.testing.assert_allclose(dots, 1.0, atol=1e-9)
     np.testing.assert_allclose(np.abs(got[-1]), [0, 0, 1], atol=1e-12)
+
+
+def test_box_distance_is_the_distance_to_each_posed_box_point_by_point() -> None:
+    """Against the distance worked out per point and box: R^T (p - t), then the excess over
+    the half extents along each axis."""
+    from geometry.boxes import box_distance
+    from tests.geometry import axis_angle
+
+    rng = np.random.default_rng(5)
+    poses = np.tile(np.eye(4), (3, 1, 1))
+    for k, (axis, angle) in enumerate((([0, 0, 1], 0.3), ([1, 2, 0], 1.1), ([1, 1, 1], -2.0))):
+        poses[k, :3, :3] = axis_angle(axis, angle)
+        poses[k, :3, 3] = rng.normal(0, 0.2, 3)
+    extents = rng.uniform(0.05, 0.4, (3, 3))
+    points = rng.normal(0, 0.3, (200, 3))
+    points[:3] = poses[:, :3, 3]  # box centres: inside, at distance 0
+    want = np.empty((200, 3))
+    for n, p in enumerate(points):
+        for k in range(3):
+            local = poses[k, :3, :3].T @ (p - poses[k, :3, 3])
+            want[n, k] = np.linalg.norm(np.maximum(np.abs(local) - extents[k] / 2, 0.0))
+    got = box_distance(points, poses, extents)
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    assert got[0, 0] == got[1, 1] == got[2, 2] == 0.0
