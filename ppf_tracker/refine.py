@@ -163,8 +163,7 @@ def point_normal_equations(
     h = np.zeros((6, 6))
     h[:3, :3] = -second
     h[_DIAG3, _DIAG3] += np.trace(second)
-    s0, s1, s2 = wq.sum(0)
-    h[:3, 3:] = ((0.0, -s2, s1), (s2, 0.0, -s0), (-s1, s0, 0.0))  # lie.skew of the sum
+    h[:3, 3:] = skew(wq.sum(0))
     h[3:, :3] = -h[:3, 3:]
     h[_DIAG3 + 3, _DIAG3 + 3] = w.sum()
     m = wq.T @ r  # sum w q r^T, whose antisymmetric part is sum w q x r

@@ -86,9 +86,19 @@ def pair_targets(
     }
 
 
-def bin_position(values: np.ndarray, low: float, high: float, n_bins: int) -> np.ndarray:
-    """Continuous bin coordinate of values: bin b covers [b, b + 1), centre at b + 0.5."""
-    return (np.asarray(values) - low) / (high - low) * n_bins
+def bin_position(
+    values: np.ndarray, low: float, high: float, n_bins: int, out: np.ndarray | None = None
+) -> np.ndarray:
+    """Continuous bin coordinate of values: bin b covers [b, b + 1), centre at b + 0.5.
+
+    ``out``: a float array of the values' shape to write into (it may be ``values`` itself:
+    the voting's large arrays are converted in place); the same arithmetic either way."""
+    if out is None:
+        return (np.asarray(values) - low) / (high - low) * n_bins
+    np.subtract(values, low, out=out)
+    out /= high - low
+    out *= n_bins
+    return out
 
 
 def bin_values(low: float, high: float, n_bins: int) -> np.ndarray:

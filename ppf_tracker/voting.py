@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ppf_tracker.targets import BinSpec
+from ppf_tracker.targets import BinSpec, bin_position
 
 
 @dataclass(frozen=True)
@@ -107,15 +107,12 @@ def _mode_subbin(prob: np.ndarray, low: float, high: float, half: int = 2) -> tu
 def _interp(prob: np.ndarray, values: np.ndarray, low: float, high: float) -> np.ndarray:
     """Linear interpolation of each row's distribution at (P, M) values -> (P, M).
 
-    ``values`` is overwritten (every caller passes a fresh product). The arithmetic is
-    ``targets.bin_position``'s and a two-point blend's, done in place: on the (256, 300) arrays
-    of an up-axis vote the temporaries cost more than the arithmetic.
+    ``values`` is overwritten (every caller passes a fresh product): the bin positions and the
+    two-point blend are computed in place, since on the (256, 300) arrays of an up-axis vote the
+    temporaries cost more than the arithmetic.
     """
     n = prob.shape[1]
-    pos = values
-    pos -= low
-    pos /= high - low
-    pos *= n  # targets.bin_position
+    pos = bin_position(values, low, high, n, out=values)
     pos -= 0.5
     np.clip(pos, 0, n - 1 - 1e-9, out=pos)
     lo = pos.astype(np.int64)

@@ -24,6 +24,7 @@ method at a time, nothing else competing for the cores): median and 95th-percent
 
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 import tempfile
@@ -35,7 +36,7 @@ import numpy as np
 
 from datasets.config import DATASETS, SplitPlan, profile_config
 from datasets.generate import generate, plan_jobs
-from datasets.store import write_video
+from datasets.store import open_store, write_video
 from datasets.video import FRAME_STAGES, draw_video, object_of, video_rng
 from infra.executors import local_executor, single_threaded_worker
 from infra.machine import describe_machine, machine_line
@@ -161,16 +162,21 @@ def print_generation_stages(table: dict[str, dict[str, float]]) -> None:
 def _track_video(args: tuple[str, str, str]) -> tuple[str, np.ndarray, list[dict]]:
     """In a method's own process: one video; its category, step times (ns, frame 0's reset
     left out) and the tracker's per-stage times, if it keeps them."""
-    from datasets.store import open_store
     from harness.episode import run_episode
     from trackers.methods import make_tracker
 
     store_path, method, video_id = args
-    store = open_store(store_path)
+    store = _bench_store(store_path)
     tracker = make_tracker(method)
     result = run_episode(tracker, store, video_id)
     stages = list(getattr(tracker, "stage_frames", []))
     return store.video(video_id).category, np.asarray(result.step_ns[1:]), stages
+
+
+@functools.lru_cache(maxsize=1)
+def _bench_store(path: str):
+    """The bench's store, opened (and validated) once per method's process."""
+    return open_store(path)
 
 
 def _peak_rss_mib(_: object = None) -> float:
@@ -211,8 +217,6 @@ def bench_trackers(methods: tuple[str, ...], frames: int) -> list[dict]:
         store = Path(tmp) / "bench.zarr"
         cfg = profile_config("quick", train=SplitPlan(0, 1, frames), test=SplitPlan(2, 1, frames))
         generate(cfg, store)
-        from datasets.store import open_store
-
         video_ids = [v.video_id for v in open_store(store).videos(split="test")]
         ctx = multiprocessing.get_context("spawn")
         pools = {
@@ -276,8 +280,6 @@ def bench_isolation(frames: int) -> list[dict]:
             test=SplitPlan(1, 1, frames),
         )
         generate(cfg, path)
-        from datasets.store import open_store
-
         store = open_store(path)
         vid = store.videos(split="test")[0].video_id
         modes = [("in this process", None), ("own process", False)]
