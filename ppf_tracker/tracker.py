@@ -131,6 +131,14 @@ class TrackerConfig:
             refinement all start there, so a drawer sliding 1 cm per frame or a temple folding
             is followed instead of left behind (docs/PPF_TRACKER.md has the validation
             figures); 1.0 overshot on noisy estimates (drawers 24-30 cm off).
+        correspondence_m_per_s: a model point's match (the ICP registration's and the
+            refinement's) may lie up to this speed times the time since the previous tracked
+            frame away, where that is farther than ``refine.max_correspondence_m`` (None: that
+            limit always). At 15 frames per second with every frame tracked the fixed 3 cm
+            holds (0.2 m/s reaches 1.3 cm); with every fourth frame tracked a part moves four
+            times as far between two tracked frames, and the limit is 5.3 cm. Chosen on
+            validation videos at stride 4 (a fixed 5 cm made stride 1 worse);
+            docs/PPF_TRACKER.md has the figures.
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
             (0: never). A part model built from observations carries the initial pose's
@@ -167,6 +175,7 @@ class TrackerConfig:
     segment_max_m: float = 0.05
     extent_momentum: float = 0.9
     velocity: float = 0.5
+    correspondence_m_per_s: float | None = 0.2
     reanchor_frames: int = 0
     vote_sigma_from_validation: bool = True
     vote: VoteConfig = field(default_factory=VoteConfig)
@@ -247,8 +256,11 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   stride 1, 27.64 -> 22.16 at stride 4 (base 1.27 -> 1.31 and 1.89 -> 2.18). PM-Videos
     #   (60 videos) keeps 1: the eyeglasses rose from 7.04 to 9.62, the mean over categories
     #   3.69 -> 3.89 (docs/PPF_TRACKER.md has the table).
+    # - ReArt-Videos keeps the fixed correspondence limit (``correspondence_m_per_s`` None): at
+    #   stride 4 the widened one tied there (4.98 -> 5.06 degrees, 1.71 -> 1.79 cm, lost 6 ->
+    #   5 of 60), where PM-Videos and the robot gained (docs/PPF_TRACKER.md).
     "reart_videos": {
-        "tracker": {"velocity": 0.0, "reanchor_frames": 10},
+        "tracker": {"velocity": 0.0, "reanchor_frames": 10, "correspondence_m_per_s": None},
         "refine": {"kin_sigma_m": 0.004, "vote_cauchy": 2.0},
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
@@ -277,6 +289,8 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   child links by 0.7 of their last motion instead of 0.5 took stride 4 from 22.47 to
     #   15.73 degrees for a small loss at stride 1 (9.94 -> 10.01); both checked with a second
     #   sampling seed, and the settings tried beside them, in docs/PPF_TRACKER.md.
+    #   The correspondence limit widened with the frame interval (``correspondence_m_per_s``,
+    #   the default) took stride 4 from 15.73 to 14.02 degrees (lost 18 -> 16 of 20).
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.7},
         "refine": {
@@ -460,6 +474,7 @@ class PPFTracker:
             for k in range(self._n_parts):
                 self.keyframe_log[k].append(self._frame)
             return self._poses.copy(), self._extents.copy()
+        refine_cfg = self._refine_config(timestamp)
         clock = self.clock
         clock.new_frame()
         with clock("prediction"):
@@ -503,7 +518,12 @@ class PPFTracker:
             observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
         with clock("icp_align"):
-            start = np.stack([self._align(k, start[k], observed[k]) for k in range(self._n_parts)])
+            start = np.stack(
+                [
+                    self._align(k, start[k], observed[k], refine_cfg.max_correspondence_m)
+                    for k in range(self._n_parts)
+                ]
+            )
         previous = self._poses
         motion = self._motion_weights(timestamp)
 
@@ -513,7 +533,7 @@ class PPFTracker:
                 self._thin_models,
                 observed,
                 self._constraints,
-                self.cfg.refine,
+                refine_cfg,
                 begin,
                 return_energy=True,
                 previous=previous,
@@ -720,17 +740,31 @@ class PPFTracker:
         keep = ~support.on_plane
         return points[keep] if keep.sum() >= self.cfg.points // 4 else points
 
-    def _align(self, k: int, pose: np.ndarray, observed: np.ndarray) -> np.ndarray:
+    def _refine_config(self, timestamp: float | None) -> RefineConfig:
+        """The refinement's settings for a frame at ``timestamp`` (seconds): the correspondence
+        limit widened to ``correspondence_m_per_s`` times the time since the last tracked frame
+        where that is farther (see :class:`TrackerConfig`)."""
+        cfg = self.cfg.refine
+        rate = self.cfg.correspondence_m_per_s
+        if rate is None or timestamp is None or self._time is None:
+            return cfg
+        reach = rate * (float(timestamp) - self._time)
+        if reach <= cfg.max_correspondence_m:
+            return cfg
+        return dataclasses.replace(cfg, max_correspondence_m=reach)
+
+    def _align(self, k: int, pose: np.ndarray, observed: np.ndarray, max_corr: float) -> np.ndarray:
         """Part k's model registered to its observed points from ``pose`` (open3d point-to-point
-        ICP): the refinement's starting point. Nearest-neighbour correspondences converge slowly
-        along a part's sliding directions (about 30 iterations on a dishwasher, measured), which
-        is too many for Gauss-Newton in numpy and cheap in open3d."""
+        ICP, matches up to ``max_corr`` metres): the refinement's starting point.
+        Nearest-neighbour correspondences converge slowly along a part's sliding directions
+        (about 30 iterations on a dishwasher, measured), which is too many for Gauss-Newton in
+        numpy and cheap in open3d."""
         if self._models[k].tree is None or len(observed) < self.cfg.min_part_points:
             return pose
         result = o3d.pipelines.registration.registration_icp(
             self._model_clouds[k],
             o3d.geometry.PointCloud(o3d.utility.Vector3dVector(observed)),
-            self.cfg.refine.max_correspondence_m,
+            max_corr,
             pose,
             o3d.pipelines.registration.TransformationEstimationPointToPoint(),
             o3d.pipelines.registration.ICPConvergenceCriteria(
