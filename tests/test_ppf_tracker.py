@@ -545,3 +545,50 @@ def test_the_motion_prior_holds_the_root_and_leaves_the_children(tiny_store, che
     root = sigma_weights(refine.root_motion_deg_per_s * 0.5, refine.root_motion_m_per_s * 0.5)
     np.testing.assert_allclose(weights[0], root)
     np.testing.assert_allclose(weights[1], np.zeros(6))
+
+
+def test_the_correspondence_limit_widens_with_the_time_between_tracked_frames(
+    tiny_store, checkpoints, monkeypatch
+):
+    """``correspondence_m_per_s``: the fixed 3 cm at every frame of a 15 frames/s video, that
+    speed times the interval where farther (every fourth frame tracked), in both the ICP
+    registration and the refinement; off where the dataset's settings say so."""
+    import dataclasses
+
+    import ppf_tracker.tracker as tracker_module
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta, init, joints = _test_video_start(store, "laptop")
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
+    points = store.read(meta.video_id, "obs/points", [0, 4])
+    tracker = PPFTracker(ckpt)
+    base = tracker.cfg.refine.max_correspondence_m
+    tracker.reset(points[0], meta.parts, init.poses, init.extents, joints, 0.0)
+    assert tracker._refine_config(1 / 15) is tracker.cfg.refine
+    assert tracker._refine_config(4 / 15).max_correspondence_m == pytest.approx(0.2 * 4 / 15)
+    assert 0.2 * 4 / 15 > base
+
+    seen = {"refine": [], "align": []}
+    refine, align = tracker_module.refine_poses, PPFTracker._align
+
+    def spy_refine(*args, **kwargs):
+        seen["refine"].append(args[4].max_correspondence_m)
+        return refine(*args, **kwargs)
+
+    def spy_align(self, k, pose, observed, max_corr):
+        seen["align"].append(max_corr)
+        return align(self, k, pose, observed, max_corr)
+
+    monkeypatch.setattr(tracker_module, "refine_poses", spy_refine)
+    monkeypatch.setattr(PPFTracker, "_align", spy_align)
+    tracker.step(points[1], 4 / 15)
+    assert seen["refine"] and seen["align"]
+    assert seen["refine"] == pytest.approx([0.2 * 4 / 15] * len(seen["refine"]))
+    assert seen["align"] == pytest.approx([0.2 * 4 / 15] * len(seen["align"]))
+
+    off = PPFTracker(ckpt, dataclasses.replace(TrackerConfig(), correspondence_m_per_s=None))
+    off.reset(points[0], meta.parts, init.poses, init.extents, joints, 0.0)
+    assert off._refine_config(4 / 15) is off.cfg.refine
+    assert TrackerConfig().for_dataset("reart_videos").correspondence_m_per_s is None
+    assert TrackerConfig().for_dataset("robotarm_videos").correspondence_m_per_s == 0.2
