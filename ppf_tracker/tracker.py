@@ -291,8 +291,12 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   sampling seed, and the settings tried beside them, in docs/PPF_TRACKER.md.
     #   The correspondence limit widened with the frame interval (``correspondence_m_per_s``,
     #   the default) took stride 4 from 15.73 to 14.02 degrees (lost 18 -> 16 of 20).
+    #   With it, predicting by 0.85 instead of 0.7 took stride 1 from 10.01 to 8.54 degrees
+    #   and stride 4 from 14.02 to 13.12 (sampling seed 1: 11.10 -> 9.71 and 15.52 -> 12.71),
+    #   while a link was lost in more videos (stride 1: 13 -> 17 and 17 -> 18 of 20; stride
+    #   4: 16 -> 16 and 17 -> 19): lower errors on the whole, more excursions past 30 degrees.
     "robotarm_videos": {
-        "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.7},
+        "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.85},
         "refine": {
             "kin_sigma_m": 0.004,
             "root_motion_deg_per_s": 3.0,

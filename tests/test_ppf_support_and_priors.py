@@ -130,7 +130,7 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s == 30.0
     assert ablation.for_dataset("reart_videos").refine.kin_sigma_m == 0.004
     assert robot.refine.kin_sigma_m == 0.004 and ablation.refine.kin_sigma_m == 0.01
-    assert robot.velocity == 0.7 and ablation.for_dataset("pm_videos").velocity == 0.5
+    assert robot.velocity == 0.85 and ablation.for_dataset("pm_videos").velocity == 0.5
 
 
 def test_levelling_removes_the_tilt_and_keeps_the_turn_and_position() -> None:
