@@ -23,6 +23,7 @@ import numpy as np
 
 from geometry.joints import part_joint_groups
 from geometry.rigid import apply, invert
+from ppf_tracker.lie import se3_exp, se3_log
 
 AXIS_SPAN_M = 0.1
 """Distance between the two axis points of a revolute constraint, and the arm of the prismatic
@@ -116,3 +117,48 @@ def turn_axis_rows(per_point: np.ndarray, proj: np.ndarray) -> np.ndarray:
     (2, 3, n)): the axis base with the slide projected out (``proj``, (3, 3)), and the axis
     direction (second point minus first) as it is."""
     return np.stack([proj @ per_point[0], per_point[1] - per_point[0]])
+
+
+def limit_slides(
+    before: np.ndarray, poses: np.ndarray, joints: list[Joint], max_slide_m: float
+) -> tuple[np.ndarray, list[int]]:
+    """Hold every prismatic child's slide since the previous frame to ``max_slide_m``.
+
+    Args:
+        before: (K, 4, 4) the previous frame's camera_from_part estimates.
+        poses: (K, 4, 4) this frame's estimates.
+        joints: the kinematic tree, parents before children (a part with two joints, a
+            slider+ part, is not limited: pass only single joints).
+        max_slide_m: the most a child's origin may move in its parent's frame, metres.
+
+    Returns:
+        The (K, 4, 4) poses, where each child whose origin moved farther in its parent's frame
+        is moved back along its own motion since ``before`` (its parent-frame increment, in
+        the group, scaled) until the move is ``max_slide_m``, its descendants with it; and the
+        indices of the children held back. Revolute joints are left as they are.
+    """
+    out = np.array(poses, np.float64, copy=True)
+    held = []
+    for j in joints:
+        if j.type != "prismatic":
+            continue
+        k, p = j.child, j.parent
+        was = invert(before[p]) @ before[k]
+        now = invert(out[p]) @ out[k]
+        slide = float(np.linalg.norm(now[:3, 3] - was[:3, 3]))
+        if slide <= max_slide_m:
+            continue
+        step = se3_log(invert(was) @ now) * (max_slide_m / slide)
+        moved = descendants(joints, k)
+        out[moved] = (out[p] @ was @ se3_exp(step) @ invert(out[k])) @ out[moved]
+        held.append(k)
+    return out, held
+
+
+def descendants(joints: list[Joint], k: int) -> list[int]:
+    """Part k and every part below it in the tree of ``joints``."""
+    out, todo = [], [k]
+    while todo:
+        out.append(todo.pop())
+        todo.extend(j.child for j in joints if j.parent == out[-1])
+    return out

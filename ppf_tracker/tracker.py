@@ -19,7 +19,8 @@ Per frame:
 5. Each part's model is registered to its points by ICP from the previous estimate (a
    registration that turns the part by more than ``align_gate_deg`` is not used), and all
    parts are refined together from there (``refine.py``): keyframe models, the votes, the
-   joints, and a prior on the root part's motion since the previous frame.
+   joints, and a prior on the root part's motion since the previous frame. A prismatic child
+   that moved along its joint faster than ``max_slide_m_per_s`` is held back to it.
 6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
    keyframe; a new keyframe's observation, moved into the part frame, grows the part's model
    (``model_update``: the points the model does not cover yet are added) or replaces it.
@@ -52,7 +53,13 @@ from ppf_tracker.keyframes import (
     needs_energy,
     sample_spacing,
 )
-from ppf_tracker.kinematics import Joint, constraint_residuals, joint_constraints
+from ppf_tracker.kinematics import (
+    Joint,
+    constraint_residuals,
+    descendants,
+    joint_constraints,
+    limit_slides,
+)
 from ppf_tracker.lie import extrapolate_pose, rotation_angle_deg
 from ppf_tracker.refine import (
     PartModel,
@@ -139,6 +146,16 @@ class TrackerConfig:
             times as far between two tracked frames, and the limit is 5.3 cm. Chosen on
             validation videos at stride 4 (a fixed 5 cm made stride 1 worse);
             docs/PPF_TRACKER.md has the figures.
+        max_slide_m_per_s: a prismatic child part (a drawer) slides at most this fast along its
+            joint: where the refined pose has it moved farther in its parent's frame since the
+            previous tracked frame than this speed times the time between the two, it is moved
+            back along its own motion to that distance (``kinematics.limit_slides``; None: no
+            limit). Not at the first tracked frame, whose move from frame 0 is the correction
+            of the initial state's error, not a motion. The training instances' drawers slide
+            at most 0.3 m/s (2 cm per frame at 15 frames per second; PM-Videos' generator, its
+            train splits of seeds 0 and 3), so a larger step is the tracker's error: a drawer
+            with a handful of points whose first vote lands centimetres off, carried on by the
+            prediction (``velocity``). docs/PPF_TRACKER.md has the validation figures.
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
             (0: never). A part model built from observations carries the initial pose's
@@ -176,6 +193,7 @@ class TrackerConfig:
     extent_momentum: float = 0.9
     velocity: float = 0.5
     correspondence_m_per_s: float | None = 0.2
+    max_slide_m_per_s: float | None = 0.3
     reanchor_frames: int = 0
     vote_sigma_from_validation: bool = True
     vote: VoteConfig = field(default_factory=VoteConfig)
@@ -391,7 +409,7 @@ class PPFTracker:
         self._constraints = joint_constraints(list(joints), self._poses)
         self._intrinsics = intrinsics
         self._search_joints = _searchable_joints(list(joints))
-        self._children = {k: [j.child for j in joints if j.parent == k] for k in range(len(poses))}
+        self._joints = list(joints)
         self._rest = {  # parent_from_child at frame 0: the joint states are counted from it
             j.child: invert(self._poses[j.parent]) @ self._poses[j.child]
             for j in self._search_joints
@@ -529,6 +547,7 @@ class PPFTracker:
                 ]
             )
         previous = self._poses
+        elapsed = None if timestamp is None or self._time is None else float(timestamp) - self._time
         motion = self._motion_weights(timestamp)
 
         def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
@@ -550,6 +569,13 @@ class PPFTracker:
                 from_votes, energy_votes = refine(votes)
                 if energy_votes < energy:
                     self._poses = from_votes
+            if self.cfg.max_slide_m_per_s is not None and elapsed is not None and self._frame > 1:
+                self._poses, _ = limit_slides(
+                    self._before,
+                    self._poses,
+                    self._search_joints,
+                    self.cfg.max_slide_m_per_s * max(elapsed, 1e-3),
+                )
         if self.cfg.takeover_deg is not None:
             self._take_over(votes, np.unique(pairs.part), observed, timestamp)
         searched = self.cfg.relocalise.enabled and self._intrinsics is not None
@@ -677,19 +703,11 @@ class PPFTracker:
             if new is None:
                 continue
             delta = new @ invert(self._poses[k])
-            moved = self._subtree(k)
+            moved = descendants(self._joints, k)
             self._poses[moved] = delta @ self._poses[moved]
             if self._before is not None:
                 self._before[moved] = self._poses[moved]
             self.relocalise_log.append((self._frame, k))
-
-    def _subtree(self, k: int) -> list[int]:
-        """Part k and every part below it in the kinematic tree."""
-        out, todo = [], [k]
-        while todo:
-            out.append(todo.pop())
-            todo.extend(self._children[out[-1]])
-        return out
 
     def _predicted(self) -> np.ndarray:
         """(K, 4, 4) the last estimates, each child part moved on by ``velocity`` times its

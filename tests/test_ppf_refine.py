@@ -1,9 +1,10 @@
 """Kinematic refinement lowers its energy and pulls joint points together; part models fuse and
-thin; the keyframe rule."""
+thin; the keyframe rule; the slide limit."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from scipy.spatial import cKDTree
 
 from geometry.rigid import apply
@@ -15,7 +16,13 @@ from ppf_tracker.keyframes import (
     needs_energy,
     sample_spacing,
 )
-from ppf_tracker.kinematics import AXIS_SPAN_M, Joint, constraint_residuals, joint_constraints
+from ppf_tracker.kinematics import (
+    AXIS_SPAN_M,
+    Joint,
+    constraint_residuals,
+    joint_constraints,
+    limit_slides,
+)
 from ppf_tracker.lie import se3_exp, so3_exp, so3_log
 from ppf_tracker.refine import (
     PartModel,
@@ -254,3 +261,50 @@ def test_point_normal_equations_match_the_jacobian_by_finite_differences() -> No
     h, g = point_normal_equations(y, pivot, w, r)
     np.testing.assert_allclose(h, np.einsum("n,nij,nik->jk", w, jac, jac), atol=1e-8)
     np.testing.assert_allclose(g, np.einsum("n,nij,ni->j", w, jac, r), atol=1e-10)
+
+
+def _cabinet(slide_m: float, knob_m: float = 0.0) -> np.ndarray:
+    """(4, 4, 4) camera poses of a turned cabinet, a drawer slid out ``slide_m`` along the
+    cabinet's x axis, a knob on the drawer (``knob_m`` along its own x) and a door hinged on
+    the cabinet (not slid)."""
+    cabinet = se3_exp(np.array([0.4, -0.3, 0.2, 0.05, -0.02, 0.8]))
+    drawer = cabinet @ se3_exp(np.array([0, 0, 0, slide_m, 0, 0.1]))
+    knob = drawer @ se3_exp(np.array([0, 0, 0, knob_m, 0, 0.02]))
+    door = cabinet @ se3_exp(np.array([0, 0, 0.3, 0, 0.2, 0]))
+    return np.stack([cabinet, drawer, knob, door])
+
+
+_CABINET_JOINTS = [
+    Joint("prismatic", 0, 1, np.array([1.0, 0, 0]), np.zeros(3)),
+    Joint("prismatic", 1, 2, np.array([1.0, 0, 0]), np.zeros(3)),
+    Joint("revolute", 0, 3, np.array([0, 0, 1.0]), np.zeros(3)),
+]
+
+
+def test_a_slide_within_the_limit_is_kept() -> None:
+    before, now = _cabinet(0.10), _cabinet(0.115)
+    now[3] = now[3] @ se3_exp(np.array([0, 0, 1.0, 0, 0, 0]))  # the door turns a radian
+    out, held = limit_slides(before, now, _CABINET_JOINTS, 0.02)
+    assert held == []
+    np.testing.assert_array_equal(out, now)
+
+
+def test_a_slide_past_the_limit_is_held_to_it_with_its_descendants() -> None:
+    """A drawer that jumped 5 cm (and turned 6 degrees) in its cabinet is moved back along its
+    own motion to 2 cm; the knob on it keeps its place on the drawer; the cabinet and the door
+    do not move."""
+    before, now = _cabinet(0.10, 0.03), _cabinet(0.15, 0.03)
+    now[1:3] = now[1] @ se3_exp(np.array([0.1, 0, 0, 0, 0, 0])) @ np.linalg.inv(now[1]) @ now[1:3]
+    out, held = limit_slides(before, now, _CABINET_JOINTS, 0.02)
+    assert held == [1]
+    was = np.linalg.inv(before[0]) @ before[1]
+    got = np.linalg.inv(out[0]) @ out[1]
+    assert np.linalg.norm(got[:3, 3] - was[:3, 3]) == pytest.approx(0.02)
+    assert np.rad2deg(np.linalg.norm(so3_log(was[:3, :3].T @ got[:3, :3]))) == pytest.approx(
+        5.73 * 0.02 / np.linalg.norm((np.linalg.inv(now[0]) @ now[1])[:3, 3] - was[:3, 3]),
+        rel=0.05,
+    )
+    np.testing.assert_allclose(
+        np.linalg.inv(out[1]) @ out[2], np.linalg.inv(now[1]) @ now[2], atol=1e-12
+    )
+    np.testing.assert_array_equal(out[[0, 3]], now[[0, 3]])
