@@ -149,8 +149,13 @@ def limit_slides(
         if slide <= max_slide_m:
             continue
         step = se3_log(invert(was) @ now) * (max_slide_m / slide)
-        moved = descendants(joints, k)
-        out[moved] = (out[p] @ was @ se3_exp(step) @ invert(out[k])) @ out[moved]
+        held_pose = out[p] @ was @ se3_exp(step)
+        # the descendants keep their poses relative to k; k itself is set, not moved by
+        # held_pose @ invert(out[k]) @ out[k]: a limit applied at every frame would compound
+        # the rounding of invert(out[k]) @ out[k] ~ I into a pose that is no longer rigid
+        below = descendants(joints, k)[1:]
+        out[below] = held_pose @ invert(out[k]) @ out[below]
+        out[k] = held_pose
         held.append(k)
     return out, held
 

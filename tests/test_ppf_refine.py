@@ -308,3 +308,19 @@ def test_a_slide_past_the_limit_is_held_to_it_with_its_descendants() -> None:
         np.linalg.inv(out[1]) @ out[2], np.linalg.inv(now[1]) @ now[2], atol=1e-12
     )
     np.testing.assert_array_equal(out[[0, 3]], now[[0, 3]])
+
+
+def test_a_slide_held_at_every_frame_stays_rigid() -> None:
+    """A drawer held back at each of 300 frames (each frame's estimate the last one pushed 5 cm
+    on) keeps an orthonormal rotation: the limit composes rigid transforms only."""
+    poses = _cabinet(0.10, 0.03)
+    push = se3_exp(np.array([0.01, 0.02, 0.0, 0.05, 0.0, 0.0]))
+    for _ in range(300):
+        now = poses.copy()
+        now[1:3] = now[1] @ push @ np.linalg.inv(now[1]) @ now[1:3]
+        poses, held = limit_slides(poses, now, _CABINET_JOINTS, 0.02)
+        assert held == [1]
+    for pose in poses:
+        r = pose[:3, :3]
+        np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-9)
+        assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-9)
