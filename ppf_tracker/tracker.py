@@ -151,11 +151,11 @@ class TrackerConfig:
             previous tracked frame than this speed times the time between the two, it is moved
             back along its own motion to that distance (``kinematics.limit_slides``; None: no
             limit). Not at the first tracked frame, whose move from frame 0 is the correction
-            of the initial state's error, not a motion. The training instances' drawers slide
-            at most 0.3 m/s (2 cm per frame at 15 frames per second; PM-Videos' generator, its
-            train splits of seeds 0 and 3), so a larger step is the tracker's error: a drawer
-            with a handful of points whose first vote lands centimetres off, carried on by the
-            prediction (``velocity``). docs/PPF_TRACKER.md has the validation figures.
+            of the initial state's error, not a motion. The drawers of PM-Videos' held-out train
+            instances slide at most 0.3 m/s (2 cm per frame at 15 frames per second; their
+            videos in the stores of seeds 0 and 3), so a larger step is the tracker's error:
+            a drawer with a handful of points whose first vote lands centimetres off, carried on
+            by the prediction (``velocity``). docs/PPF_TRACKER.md has the validation figures.
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
             (0: never). A part model built from observations carries the initial pose's
