@@ -20,7 +20,8 @@ Per frame:
    registration that turns the part by more than ``align_gate_deg`` is not used), and all
    parts are refined together from there (``refine.py``): keyframe models, the votes, the
    joints, and a prior on the root part's motion since the previous frame. A prismatic child
-   that moved along its joint faster than ``max_slide_m_per_s`` is held back to it.
+   that moved along its joint faster than ``max_slide_m_per_s`` is held back to it (and a
+   registration that moves one faster is not used).
 6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
    keyframe; a new keyframe's observation, moved into the part frame, grows the part's model
    (``model_update``: the points the model does not cover yet are added) or replaces it.
@@ -155,7 +156,9 @@ class TrackerConfig:
             instances slide at most 0.3 m/s (2 cm per frame at 15 frames per second; their
             videos in the stores of seeds 0 and 3), so a larger step is the tracker's error:
             a drawer with a handful of points whose first vote lands centimetres off, carried on
-            by the prediction (``velocity``). docs/PPF_TRACKER.md has the validation figures.
+            by the prediction (``velocity``). The ICP registration of such a part that moves it
+            farther than that is not used either (as one that turns a part past
+            ``align_gate_deg``). docs/PPF_TRACKER.md has the validation figures.
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
             (0: never). A part model built from observations carries the initial pose's
@@ -410,6 +413,7 @@ class PPFTracker:
         self._intrinsics = intrinsics
         self._search_joints = _searchable_joints(list(joints))
         self._joints = list(joints)
+        self._sliding = {j.child for j in self._search_joints if j.type == "prismatic"}
         self._rest = {  # parent_from_child at frame 0: the joint states are counted from it
             j.child: invert(self._poses[j.parent]) @ self._poses[j.child]
             for j in self._search_joints
@@ -539,15 +543,15 @@ class PPFTracker:
         with clock("observed"):
             observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
+        reach = self._slide_reach(timestamp)
         with clock("icp_align"):
             start = np.stack(
                 [
-                    self._align(k, start[k], observed[k], refine_cfg.max_correspondence_m)
+                    self._align(k, start[k], observed[k], refine_cfg.max_correspondence_m, reach)
                     for k in range(self._n_parts)
                 ]
             )
         previous = self._poses
-        elapsed = None if timestamp is None or self._time is None else float(timestamp) - self._time
         motion = self._motion_weights(timestamp)
 
         def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
@@ -569,13 +573,8 @@ class PPFTracker:
                 from_votes, energy_votes = refine(votes)
                 if energy_votes < energy:
                     self._poses = from_votes
-            if self.cfg.max_slide_m_per_s is not None and elapsed is not None and self._frame > 1:
-                self._poses, _ = limit_slides(
-                    self._before,
-                    self._poses,
-                    self._search_joints,
-                    self.cfg.max_slide_m_per_s * max(elapsed, 1e-3),
-                )
+            if reach is not None:
+                self._poses, _ = limit_slides(self._before, self._poses, self._search_joints, reach)
         if self.cfg.takeover_deg is not None:
             self._take_over(votes, np.unique(pairs.part), observed, timestamp)
         searched = self.cfg.relocalise.enabled and self._intrinsics is not None
@@ -775,9 +774,27 @@ class PPFTracker:
             return cfg
         return dataclasses.replace(cfg, max_correspondence_m=reach)
 
-    def _align(self, k: int, pose: np.ndarray, observed: np.ndarray, max_corr: float) -> np.ndarray:
+    def _slide_reach(self, timestamp: float | None) -> float | None:
+        """Metres a prismatic child may slide since the previous tracked frame
+        (``max_slide_m_per_s`` times the time between the two; None: no limit, or the first
+        tracked frame)."""
+        rate = self.cfg.max_slide_m_per_s
+        if rate is None or timestamp is None or self._time is None or self._frame <= 1:
+            return None
+        return rate * max(float(timestamp) - self._time, 1e-3)
+
+    def _align(
+        self,
+        k: int,
+        pose: np.ndarray,
+        observed: np.ndarray,
+        max_corr: float,
+        slide_reach: float | None = None,
+    ) -> np.ndarray:
         """Part k's model registered to its observed points from ``pose`` (open3d point-to-point
-        ICP, matches up to ``max_corr`` metres): the refinement's starting point.
+        ICP, matches up to ``max_corr`` metres): the refinement's starting point. A registration
+        that turns the part by more than ``align_gate_deg``, or moves a prismatic child farther
+        than ``slide_reach`` metres, is not used (``pose`` is returned).
         Nearest-neighbour correspondences converge slowly along a part's sliding directions
         (about 30 iterations on a dishwasher, measured), which is too many for Gauss-Newton in
         numpy and cheap in open3d."""
@@ -795,6 +812,9 @@ class PPFTracker:
         )
         aligned = np.asarray(result.transformation)
         if result.fitness <= 0 or rotation_angle_deg(aligned, pose) > self.cfg.align_gate_deg:
+            return pose
+        moved = np.linalg.norm(aligned[:3, 3] - pose[:3, 3])
+        if k in self._sliding and slide_reach is not None and moved > slide_reach:
             return pose
         return aligned
 

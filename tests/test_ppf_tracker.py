@@ -576,9 +576,9 @@ def test_the_correspondence_limit_widens_with_the_time_between_tracked_frames(
         seen["refine"].append(args[4].max_correspondence_m)
         return refine(*args, **kwargs)
 
-    def spy_align(self, k, pose, observed, max_corr):
+    def spy_align(self, k, pose, observed, max_corr, *rest):
         seen["align"].append(max_corr)
-        return align(self, k, pose, observed, max_corr)
+        return align(self, k, pose, observed, max_corr, *rest)
 
     monkeypatch.setattr(tracker_module, "refine_poses", spy_refine)
     monkeypatch.setattr(PPFTracker, "_align", spy_align)
@@ -592,3 +592,36 @@ def test_the_correspondence_limit_widens_with_the_time_between_tracked_frames(
     assert off._refine_config(4 / 15) is off.cfg.refine
     assert TrackerConfig().for_dataset("reart_videos").correspondence_m_per_s is None
     assert TrackerConfig().for_dataset("robotarm_videos").correspondence_m_per_s == 0.2
+
+
+def test_a_registration_that_slides_a_drawer_too_far_is_not_used(tiny_store, checkpoints) -> None:
+    """``max_slide_m_per_s`` also gates the ICP registration: one that moves a drawer (a
+    prismatic child) farther than the frame's reach returns its start; the root is not gated;
+    there is no reach at the first tracked frame."""
+    from geometry.rigid import apply
+    from ppf_tracker.tracker import PPFTracker
+
+    store = open_store(tiny_store)
+    meta, init, joints = _test_video_start(store, "drawer")
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "drawer.pt")
+    points = store.read(meta.video_id, "obs/points", [0])
+    tracker = PPFTracker(ckpt)
+    tracker.reset(points[0], meta.parts, init.poses, init.extents, joints, 0.0)
+    tracker._frame = 1
+    assert tracker._slide_reach(1 / 15) is None
+    tracker._frame = 2
+    assert tracker._slide_reach(1 / 15) == pytest.approx(0.3 / 15)
+    enough = tracker.cfg.min_part_points
+    sliding = [j.child for j in joints if j.type == "prismatic"]
+    k = max(sliding, key=lambda c: len(tracker._thin_models[c].points))
+    root = next(r for r in range(len(meta.parts)) if r not in {j.child for j in joints})
+    for part, gated in ((k, True), (root, False)):
+        assert len(tracker._thin_models[part].points) >= enough
+        observed = apply(tracker._poses[part], tracker._thin_models[part].points)
+        start = tracker._poses[part].copy()
+        start[:3, 3] += [0.04, 0.0, 0.0]
+        free = tracker._align(part, start, observed, 0.08)
+        assert np.linalg.norm(free[:3, 3] - start[:3, 3]) > 0.02
+        np.testing.assert_array_equal(tracker._align(part, start, observed, 0.08, 0.1), free)
+        held = tracker._align(part, start, observed, 0.08, 0.02)
+        np.testing.assert_array_equal(held, start if gated else free)
