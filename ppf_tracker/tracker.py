@@ -813,9 +813,9 @@ class PPFTracker:
         aligned = np.asarray(result.transformation)
         if result.fitness <= 0 or rotation_angle_deg(aligned, pose) > self.cfg.align_gate_deg:
             return pose
-        moved = np.linalg.norm(aligned[:3, 3] - pose[:3, 3])
-        if k in self._sliding and slide_reach is not None and moved > slide_reach:
-            return pose
+        if slide_reach is not None and k in self._sliding:
+            if np.linalg.norm(aligned[:3, 3] - pose[:3, 3]) > slide_reach:
+                return pose
         return aligned
 
     def _observed_parts(self, points: np.ndarray, cloud, labels: np.ndarray) -> list[np.ndarray]:
