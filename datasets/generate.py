@@ -62,7 +62,9 @@ def _splits(cfg: GeneratorConfig, category: str) -> dict[str, list[str]]:
     drawn = split_instances(category, ids)
     if cfg.train_ids or cfg.test_ids:  # a procedural family keeps its split: a subset of it
         given = {"train": set(cfg.train_ids), "test": set(cfg.test_ids)}
-        return {name: [i for i in drawn[name] if i in given[name]] for name in drawn}
+        split = {name: [i for i in drawn[name] if i in given[name]] for name in drawn}
+        split["train"] += sorted(set(cfg.train_ids) - set(ids))  # fresh instances
+        return split
     return drawn
 
 
@@ -131,14 +133,24 @@ def generation_notes(cfg: GeneratorConfig) -> list[str]:
 def _check_family_ids(cfg: GeneratorConfig, category: str) -> None:
     """``train_ids``/``test_ids`` of a procedural family name instances of that split of the
     family (its split is fixed: a checkpoint trained on its train split never sees a test
-    instance)."""
+    instance), or, in ``train_ids`` only, fresh instances: ids past the benchmark's, drawn from
+    the same family, in neither of its splits, so never seen by a checkpoint (validation
+    instances)."""
     ids = _instance_ids(cfg, category)
     drawn = split_instances(category, ids)
     for name, given in (("train", cfg.train_ids), ("test", cfg.test_ids)):
         for instance in given:
+            if not (instance.isdigit() and instance == f"{int(instance):04d}"):
+                raise GenerationError(
+                    f"{category} instance ids are four digits ({ids[0]}..{ids[-1]}, or from "
+                    f"{len(ids):04d} on a fresh train instance), not {instance!r}"
+                )
+            if instance not in ids and name == "train":
+                continue  # a fresh instance, in neither split of the family
             if instance not in ids:
                 raise GenerationError(
-                    f"{category} has no instance {instance!r} (ids {ids[0]}..{ids[-1]})"
+                    f"{category} has no instance {instance!r} (ids {ids[0]}..{ids[-1]}; "
+                    f"an id from {len(ids):04d} on is a fresh instance, for --train-ids only)"
                 )
             if instance not in drawn[name]:
                 other = "test" if name == "train" else "train"

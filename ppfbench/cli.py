@@ -197,7 +197,7 @@ def generate_pm_videos(
         typer.Option(
             help="The train split's ids: models under --partnet-root (a published list), or "
             "procedural instances of the family's train split (e.g. the held-out validation "
-            "instances)."
+            "instances), or fresh ones past the benchmark's ids (0050 on), in neither split."
         ),
     ] = None,
     test_ids: Annotated[
@@ -284,7 +284,8 @@ def generate_reart_videos(
     train_ids: Annotated[
         str | None,
         typer.Option(
-            help="Instances of the family's train split to make (default: the profile's)."
+            help="Instances of the family's train split to make (default: the profile's), "
+            "or fresh ones past the benchmark's ids (0030 on), in neither split."
         ),
     ] = None,
     test_ids: Annotated[

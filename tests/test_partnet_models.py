@@ -107,8 +107,37 @@ def test_procedural_instances_can_be_picked_within_the_familys_split(tmp_path):
         generate(
             profile_config("quick", categories=("laptop",), test_ids=("9999",)), tmp_path / "x"
         )
+    with pytest.raises(GenerationError, match="instance ids are four digits"):
+        generate(profile_config("quick", categories=("laptop",), train_ids=("50",)), tmp_path / "x")
     with pytest.raises(GenerationError, match="do not go with --urdf"):
         generate(profile_config("quick", "robotarm_videos", test_ids=("1",)), tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+def test_fresh_instances_past_the_benchmarks_ids_are_train_instances_of_no_split(tmp_path):
+    """Validation instances that no checkpoint was trained on: ids from N_INSTANCES on are drawn
+    from the same family, go to the store's train split beside picked ones, and never to the
+    test split."""
+    from datasets.procedural import N_INSTANCES, make_object
+
+    fresh = (f"{N_INSTANCES + 1:04d}", f"{N_INSTANCES:04d}")
+    held = split_instances("drawer", [f"{i:04d}" for i in range(N_INSTANCES)])["train"][-1]
+    cfg = profile_config(
+        "quick", categories=("drawer",), train_ids=(*fresh, held), test_ids=(),
+        train=SplitPlan(3, 1, 3), test=SplitPlan(2, 1, 3), n_points=256,
+    )  # fmt: skip
+    generate(cfg, tmp_path / "fresh.zarr")
+    store = open_store(tmp_path / "fresh.zarr")
+    assert store.attrs["splits"]["drawer"] == {"train": [held, *sorted(fresh)], "test": []}
+    made = sorted(v.instance_id for v in store.videos(split="train"))
+    assert made == sorted([held, *fresh])
+    # a fresh instance is its own object, not a copy of a benchmark one
+    shapes = {i: make_object("drawer", int(i)).params for i in (held, *fresh)}
+    assert shapes[fresh[0]] != shapes[fresh[1]] != shapes[held]
+    with pytest.raises(GenerationError, match="fresh instance, for --train-ids only"):
+        generate(
+            profile_config("quick", categories=("drawer",), test_ids=(fresh[0],)), tmp_path / "x"
+        )
     assert not (tmp_path / "x").exists()
 
 
