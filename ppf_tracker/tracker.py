@@ -132,6 +132,13 @@ class TrackerConfig:
             added, up to ``fused_points`` in all; the model's old points stay where they are).
         fuse_spacing, fused_points: see ``model_update``.
         segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
+        box_prior_sliding: in the point assignment a prismatic child part (a drawer) is as near
+            to a point as the nearer of its posed model and its posed box (the tracked
+            extents). Its model holds only the surface seen at its keyframes (a closed
+            drawer's: a patch of its front), so the rest of the drawer, coming into view as it
+            opens, lies centimetres from the model and went to the cabinet beside it, leaving
+            the drawer too few points to vote or register (docs/PPF_TRACKER.md has the
+            validation figures).
         extent_momentum: weight of the previous extents in their running average.
         velocity: each child part (one that is some joint's child) starts the frame from its
             last estimate moved on by this fraction of its last frame-to-frame motion, in its
@@ -193,6 +200,7 @@ class TrackerConfig:
     fused_points: int = 4000
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
+    box_prior_sliding: bool = True
     extent_momentum: float = 0.9
     velocity: float = 0.5
     correspondence_m_per_s: float | None = 0.2
@@ -352,13 +360,16 @@ class PPFTracker:
     def _model_distance(self, points: np.ndarray) -> np.ndarray:
         """(N, K) metres from each point to each part's posed model; a part whose model has no
         points yet (none of its points were assigned to it so far) is its posed box, so that it
-        can still be given points (with no distance it never would be)."""
+        can still be given points (with no distance it never would be), and a prismatic child
+        the nearer of the two (``box_prior_sliding``)."""
         out = np.empty((len(points), self._n_parts))
         for k, model in enumerate(self._models):
-            if model.tree is not None:
-                out[:, k], _ = model.tree.query(apply(invert(self._poses[k]), points))
-            else:
+            box = k in self._boxed or model.tree is None
+            if box:
                 out[:, k] = box_distance(points, self._poses[[k]], self._extents[[k]])[:, 0]
+            if model.tree is not None:
+                near, _ = model.tree.query(apply(invert(self._poses[k]), points))
+                out[:, k] = np.minimum(out[:, k], near) if box else near
         return out
 
     # -- Tracker API -----------------------------------------------------------------------
@@ -414,6 +425,7 @@ class PPFTracker:
         self._search_joints = _searchable_joints(list(joints))
         self._joints = list(joints)
         self._sliding = {j.child for j in self._search_joints if j.type == "prismatic"}
+        self._boxed = self._sliding if self.cfg.box_prior_sliding else set()
         self._rest = {  # parent_from_child at frame 0: the joint states are counted from it
             j.child: invert(self._poses[j.parent]) @ self._poses[j.child]
             for j in self._search_joints

@@ -625,3 +625,38 @@ def test_a_registration_that_slides_a_drawer_too_far_is_not_used(tiny_store, che
         np.testing.assert_array_equal(tracker._align(part, start, observed, 0.08, 0.1), free)
         held = tracker._align(part, start, observed, 0.08, 0.02)
         np.testing.assert_array_equal(held, start if gated else free)
+
+
+def test_a_drawer_is_as_near_as_its_box_in_the_point_assignment(tiny_store, checkpoints) -> None:
+    """``box_prior_sliding``: the assignment's distance of a prismatic child is the nearer of
+    its posed model and its posed box; every other part keeps its model's distance, and so does
+    the drawer with the setting off."""
+    import dataclasses
+
+    from scipy.spatial import cKDTree
+
+    from geometry.boxes import box_distance
+    from geometry.rigid import apply, invert
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta, init, joints = _test_video_start(store, "drawer")
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "drawer.pt")
+    points = store.read(meta.video_id, "obs/points", [0])[0].astype(np.float64)
+    sliding = {j.child for j in joints if j.type == "prismatic"}
+    rng = np.random.default_rng(0)
+    lo, hi = points.min(0) - 0.05, points.max(0) + 0.05
+    probe = np.concatenate([points, rng.uniform(lo, hi, (500, 3))])
+    found = {}
+    for on in (True, False):
+        tracker = PPFTracker(ckpt, dataclasses.replace(TrackerConfig(), box_prior_sliding=on))
+        tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
+        found[on] = tracker._model_distance(probe)
+        for k in range(len(meta.parts)):
+            model = tracker._models[k].points
+            near = cKDTree(model).query(apply(invert(tracker._poses[k]), probe))[0]
+            box = box_distance(probe, tracker._poses[[k]], tracker._extents[[k]])[:, 0]
+            want = np.minimum(near, box) if on and k in sliding else near
+            np.testing.assert_allclose(found[on][:, k], want, atol=1e-9)
+    k = next(iter(sliding))
+    assert (found[True][:, k] < found[False][:, k] - 0.01).any()  # the box reaches farther
