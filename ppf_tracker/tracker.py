@@ -364,12 +364,12 @@ class PPFTracker:
         the nearer of the two (``box_prior_sliding``)."""
         out = np.empty((len(points), self._n_parts))
         for k, model in enumerate(self._models):
-            box = k in self._boxed or model.tree is None
-            if box:
+            if model.tree is None or k in self._boxed:
                 out[:, k] = box_distance(points, self._poses[[k]], self._extents[[k]])[:, 0]
-            if model.tree is not None:
-                near, _ = model.tree.query(apply(invert(self._poses[k]), points))
-                out[:, k] = np.minimum(out[:, k], near) if box else near
+            if model.tree is None:
+                continue
+            near, _ = model.tree.query(apply(invert(self._poses[k]), points))
+            out[:, k] = np.minimum(out[:, k], near) if k in self._boxed else near
         return out
 
     # -- Tracker API -----------------------------------------------------------------------
