@@ -65,7 +65,9 @@ MAX_INCIDENCE_DEG = 85.0
 diverge at 90 degrees (at 85 degrees and 1 m the axial angle term is already 2.9 cm)."""
 
 _FAR = np.float32(1.0e4)  # metres; stands for "no return" where a filter needs a far depth
-_BLOCK_PIXELS = 48 * 1024  # the normals are computed in blocks of rows this big (cache-sized)
+# the normals and the axial noise are computed in blocks of rows this big: a 480 x 640 image in
+# two (smaller, cache-sized blocks were slower: each costs some 80 numpy calls)
+_BLOCK_PIXELS = 160 * 1024
 
 # Standard normal quantiles at the centres of 2^16 equal-probability bins: a 16-bit uniform
 # integer indexes one, which draws a normal variate (|x| <= 4.32, standard deviation 0.99999)
@@ -241,6 +243,28 @@ def axial_sigma_m(z, cfg: SensorNoiseConfig, incidence_deg=0.0):
     return float(sigma) if sigma.ndim == 0 else sigma
 
 
+def _select_mask(cond: np.ndarray) -> np.ndarray:
+    """A bool array as an int32 bit mask for :func:`_select`: all ones where True, else 0."""
+    return np.negative(cond.view(np.int8)).astype(np.int32)  # -1 is all ones
+
+
+def _select(mask: np.ndarray, a, b, out: np.ndarray | None = None) -> np.ndarray:
+    """``np.where(cond, a, b)`` for float32 ``a`` and ``b`` (arrays or scalars), bit for bit,
+    with ``mask = _select_mask(cond)``; ``out`` may be ``a``, not ``b``.
+
+    np.where branches per element, which costs about 5 ns a pixel where the condition is
+    irregular (which of two neighbouring differences is smaller is close to random on a smooth
+    surface) and still 1 ns where it is not; taking the bits through a mask of all ones or all
+    zeros per element, ``b ^ ((a ^ b) & mask)``, does not branch (3 passes of 0.1 ns a pixel).
+    """
+    ai = np.asarray(a, dtype=np.float32).view(np.int32)
+    bi = np.asarray(b, dtype=np.float32).view(np.int32)
+    res = np.bitwise_xor(ai, bi, out=None if out is None else out.view(np.int32))
+    res &= mask
+    res ^= bi
+    return res.view(np.float32)
+
+
 def _gradient(
     z: np.ndarray, valid: np.ndarray, axis: int, jump: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -267,8 +291,11 @@ def _gradient(
     zf, vf = z.reshape(-1), valid.reshape(-1)
     # dz[i] (i in [0, n + 3s)) is the difference into pixel i - s from pixel i - 2s; 0 where
     # either end is missing or has no return (cost inf there)
-    dz = np.zeros(n + 3 * s, dtype=np.float32)
-    cost = np.full(n + 3 * s, np.inf, dtype=np.float32)
+    dz = np.empty(n + 3 * s, dtype=np.float32)
+    cost = np.empty(n + 3 * s, dtype=np.float32)
+    end = max(n + s, 2 * s)  # [2s, end) are the differences inside the image, the rest pads
+    dz[: 2 * s] = dz[end:] = 0
+    cost[: 2 * s] = cost[end:] = np.inf
     if n > s:
         inner = slice(2 * s, n + s)
         np.subtract(zf[s:], zf[:-s], out=dz[inner])
@@ -278,16 +305,23 @@ def _gradient(
         dz[inner][broken] = 0
         np.abs(dz[inner], out=cost[inner])
         cost[inner][broken] = np.inf
-    z_pad = np.zeros(n + 2 * s, dtype=np.float32)
-    z_pad[s : n + s] = zf
     c_prev, c_next = cost[s : n + s], cost[2 * s : n + 2 * s]
-    use_next = c_next < c_prev
+    use_next = _select_mask(c_next < c_prev)
     with np.errstate(divide="ignore", invalid="ignore"):
-        grad = np.where(use_next, dz[2 * s : n + 2 * s], dz[s : n + s])
-        grad /= np.where(use_next, z_pad[2 * s :], z_pad[:n])
+        # both relative differences (beyond the border the other depth is 0), then the chosen
+        prev = np.empty(n, dtype=np.float32)
+        np.divide(dz[s : 2 * s], np.float32(0), out=prev[:s])
+        np.divide(dz[2 * s : n + s], zf[: n - s], out=prev[s:])
+        nxt = np.empty(n, dtype=np.float32)
+        np.divide(dz[2 * s : n + s], zf[s:], out=nxt[: n - s])
+        np.divide(dz[n + s : n + 2 * s], np.float32(0), out=nxt[n - s :])
+        grad = _select(use_next, nxt, prev, out=nxt)
     small = cost <= jump
     rise, fall = dz > 0, dz < 0  # a missing difference is neither
     flat = ~(rise | fall)
+    # mono[i]: differences i and i + 1 (i in [0, n + 2s)) have the same sign, not 0
+    mono = rise[:-s] & rise[s:]
+    mono |= fall[:-s] & fall[s:]
 
     def at(arr: np.ndarray, i: int) -> np.ndarray:
         """Per pixel k, difference i: 0 into k - s, 1 into k (prev), 2 out of k (next), 3 the
@@ -295,13 +329,9 @@ def _gradient(
         return arr[i * s : n + i * s]
 
     defined = at(small, 1) | at(small, 2)
-    for a, b in ((1, 2), (2, 3), (0, 1)):  # monotone across the pixel, or past a missing side
-        mono = (at(rise, a) & at(rise, b)) | (at(fall, a) & at(fall, b))
-        if a == 2:
-            mono &= at(flat, 1)
-        elif a == 0:
-            mono &= at(flat, 2)
-        defined |= mono
+    defined |= at(mono, 1)  # monotone across the pixel
+    defined |= at(mono, 2) & at(flat, 1)  # or past a missing side
+    defined |= at(mono, 0) & at(flat, 2)
     defined &= vf
     return grad.reshape(h, w), defined.reshape(h, w)
 
@@ -330,13 +360,22 @@ def incidence_cos(
         (H, W) float32 in [0, 1]; 1 where the normal is undefined (no return, an isolated pixel,
         a ridge one pixel wide), i.e. such pixels count as facing the camera.
     """
-    h, w = depth.shape
     z = np.where(valid, depth, np.float32(0)).astype(np.float32, copy=False)
+    return _incidence_cos(z, valid, intr, discontinuity_m)
+
+
+def _incidence_cos(
+    z: np.ndarray, valid: np.ndarray, intr: Intrinsics, discontinuity_m: float
+) -> np.ndarray:
+    """:func:`incidence_cos` of a float32 ``z`` that is already 0 where ``valid`` is False."""
+    h, w = z.shape
     a, b, inv_r = _rays(intr, h, w)
     cos = np.empty((h, w), dtype=np.float32)
+    first, end = _row_span(valid)
+    cos[:first] = cos[end:] = 1  # rows without a return have no normal
     rows = max(8, _BLOCK_PIXELS // max(w, 1))
-    for r0 in range(0, h, rows):  # blocks of rows, with the 2 rows either side they look at
-        r1 = min(r0 + rows, h)
+    for r0 in range(first, end, rows):  # blocks of rows, with the 2 rows either side they look at
+        r1 = min(r0 + rows, end)
         a0, a1 = max(r0 - 2, 0), min(r1 + 2, h)
         block = _incidence_cos_block(
             z[a0:a1], valid[a0:a1], a, b[a0:a1], inv_r[a0:a1], intr, discontinuity_m
@@ -374,6 +413,12 @@ def _incidence_cos_block(
     return np.minimum(cos, np.float32(1), out=cos)
 
 
+def _row_span(valid: np.ndarray) -> tuple[int, int]:
+    """The first row with a return and the one after the last ((0, 0) without any)."""
+    rows = np.flatnonzero(valid.any(axis=1))
+    return (int(rows[0]), int(rows[-1]) + 1) if rows.size else (0, 0)
+
+
 @functools.lru_cache(maxsize=8)
 def _rays(intr: Intrinsics, h: int, w: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(1, W) x/z and (H, 1) y/z of the pixel rays, and (H, W) 1 / |(x/z, y/z, 1)|; float32,
@@ -392,36 +437,59 @@ def _window_extreme(a: np.ndarray, before: int, after: int, fn) -> np.ndarray:
 
     Pixels near the border take the extreme of the neighbours they have (scipy.ndimage's
     ``mode="nearest"`` gives the same for a minimum or a maximum). Shifts run on the flattened
-    image; along rows the few columns where a shift wraps into the next row are redone.
+    image (on 2-D views they are several times slower); along rows the few columns where a shift
+    wraps into the next row are redone.
     """
     h, w = a.shape
     # along axis 0: whole rows, contiguous in the flattened image
-    out = a.copy()
-    of, af = out.reshape(-1), a.reshape(-1)
-    for d in range(1, min(after, h - 1) + 1):
-        fn(of[: -d * w], af[d * w :], out=of[: -d * w])
-    for d in range(1, min(before, h - 1) + 1):
-        fn(of[d * w :], af[: -d * w], out=of[d * w :])
+    src = _shift_extreme(a, w, min(before, h - 1), min(after, h - 1), fn)
     # along axis 1
-    src = out
-    out = src.copy()
-    of, sf = out.reshape(-1), src.reshape(-1)
-    for d in range(1, min(after, w - 1) + 1):
-        fn(of[:-d], sf[d:], out=of[:-d])
-    for d in range(1, min(before, w - 1) + 1):
-        fn(of[d:], sf[:-d], out=of[d:])
+    out = _shift_extreme(src, 1, min(before, w - 1), min(after, w - 1), fn)
     for j in sorted({*range(min(before, w)), *range(max(w - after, 0), w)}):  # wrapped columns
-        out[:, j] = fn.reduce(src[:, max(j - before, 0) : j + after + 1], axis=1)
+        col = out[:, j]
+        np.copyto(col, src[:, max(j - before, 0)])
+        for k in range(max(j - before, 0) + 1, min(j + after, w - 1) + 1):
+            fn(col, src[:, k], out=col)  # column by column: fn.reduce over a few is slower
     return out
 
 
+def _shift_extreme(a: np.ndarray, step: int, before: int, after: int, fn) -> np.ndarray:
+    """``fn`` over the elements ``d * step`` away in the flattened ``a``, d in [-before, after]
+    (those that exist); a new array, which the first shift writes (no copy of ``a`` first)."""
+    af = a.reshape(-1)
+    out = np.empty_like(a)
+    of = out.reshape(-1)
+    acc = af  # the extreme over the offsets so far: ``a`` itself before the first shift
+    for d in (*range(step, step * after + 1, step), *range(-step, -step * before - 1, -step)):
+        dst, src = (slice(None, -d), slice(d, None)) if d > 0 else (slice(-d, None), slice(None, d))
+        fn(acc[dst], af[src], out=of[dst])
+        if acc is af:  # the elements without a neighbour d away keep their own value
+            rest = slice(-d, None) if d > 0 else slice(None, -d)
+            of[rest] = af[rest]
+            acc = of
+    if acc is af:
+        np.copyto(out, a)
+    return out
+
+
+def _far_where_missing(z: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """A copy of ``z`` with ``_FAR`` where there is no return (no return counts as far away).
+
+    The same as ``np.where(valid, z, _FAR)``, which branches per pixel and costs twice as much.
+    """
+    z_far = z.copy()
+    np.copyto(z_far, _FAR, where=~valid)
+    return z_far
+
+
 def _neighbour_range(z: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest and largest return in each pixel's 3x3 neighbourhood (itself included).
+    """Smallest and largest return in each pixel's 3x3 neighbourhood (itself included), for a
+    ``z`` that is 0 where there is no return.
 
     ``_FAR`` and 0 where the neighbourhood has no return.
     """
-    lo = _window_extreme(np.where(valid, z, _FAR), 1, 1, np.minimum)
-    hi = _window_extreme(np.where(valid, z, np.float32(0)), 1, 1, np.maximum)
+    lo = _window_extreme(_far_where_missing(z, valid), 1, 1, np.minimum)
+    hi = _window_extreme(z, 1, 1, np.maximum)  # 0 (no return) is below every return
     return lo, hi
 
 
@@ -431,10 +499,13 @@ def _edge_band(z: np.ndarray, valid: np.ndarray, jump: float, radius: int) -> np
     A pixel is next to an edge when a 3x3 neighbour differs from it by more than ``jump``, or
     when it returns and a neighbour does not, or the other way round.
     """
-    z_far = np.where(valid, z, _FAR)  # no return counts as far away
+    z_far = _far_where_missing(z, valid)
     lo = _window_extreme(z_far, 1, 1, np.minimum)
     hi = _window_extreme(z_far, 1, 1, np.maximum)
-    edge = np.where(valid, (hi - z > jump) | (z - lo > jump), lo < _FAR)
+    # np.where(valid, <a jump to a neighbour>, <a neighbour returns>), without its branches
+    edge = (hi - z > jump) | (z - lo > jump)
+    edge &= valid
+    edge |= (lo < _FAR) & ~valid
     if radius > 0:
         edge = _window_extreme(edge, radius, radius, np.logical_or)
     return edge
@@ -494,7 +565,7 @@ def apply_sensor_noise(
         or (cfg.lateral_enabled and cfg.lateral_angle_coeff_px > 0)
         or (cfg.axial_enabled and cfg.axial_angle_coeff_m > 0 and cfg.axial_angle_deg_limit < 90)
     )
-    cos = incidence_cos(z, valid, intrinsics, jump) if needs_angle else None
+    cos = _incidence_cos(z, valid, intrinsics, jump) if needs_angle else None
     cos_flat = None if cos is None else cos.reshape(-1)
 
     # 2-3. dropouts from the exact geometry
@@ -505,7 +576,7 @@ def apply_sensor_noise(
         # whatever is narrower and nearer than its surroundings
         size = cfg.thin_dropout_px + 1
         before, after = size // 2, size - 1 - size // 2
-        z_far = np.where(valid, z, _FAR)
+        z_far = _far_where_missing(z, valid)
         closed = _window_extreme(
             _window_extreme(z_far, before, after, np.maximum), after, before, np.minimum
         )
@@ -561,23 +632,25 @@ def apply_sensor_noise(
         )
         limit = np.float32(math.cos(math.radians(cfg.axial_angle_deg_limit)))
         rows = max(1, _BLOCK_PIXELS // max(w, 1))
-        for r0 in range(0, h, rows):  # in blocks of rows, which stay in cache
-            zb = z[r0 : r0 + rows]
+        first, end = _row_span(valid)  # other rows have no return: their noise would be zeroed
+        for r0 in range(first, end, rows):  # in blocks of rows
+            r1 = min(r0 + rows, end)
+            zb = z[r0:r1]
             sigma = zb - np.float32(cfg.axial_z0_m)
             sigma *= sigma
             sigma *= np.float32(cfg.axial_b_per_m)
             sigma += np.float32(cfg.axial_a_m)
             if angle_term:
-                steep = cos[r0 : r0 + rows] < limit
-                steep &= valid[r0 : r0 + rows]
+                steep = cos[r0:r1] < limit
+                steep &= valid[r0:r1]
                 if steep.any():
-                    theta = _theta(cos[r0 : r0 + rows][steep])
+                    theta = _theta(cos[r0:r1][steep])
                     sigma[steep] += (
                         np.float32(cfg.axial_angle_coeff_m)
                         / np.sqrt(zb[steep])
                         * (theta / (np.float32(np.pi / 2) - theta)) ** 2
                     )
-            sigma *= _NORMAL_TABLE.take(codes[r0 : r0 + rows])
+            sigma *= _NORMAL_TABLE.take(codes[r0:r1])
             zb += sigma
 
     # 7. random dropout: every pixel is lost with the probability (it matters where one returns)

@@ -8,7 +8,7 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from datasets.render.base import BACKGROUND, MeshArrays
-from datasets.render.raycast import RaycastRenderer, SupportRect, pixel_rays
+from datasets.render.raycast import RaycastRenderer, SupportRect, pixel_directions
 from geometry.camera import Intrinsics, backproject, look_at
 from geometry.rigid import invert, make_pose
 
@@ -71,7 +71,9 @@ def test_windowed_cast_equals_a_full_cast_with_occlusion():
     plane = np.array([[-0.75, -0.75, 0], [0.75, -0.75, 0], [0.75, 0.75, 0], [-0.75, 0.75, 0]])
     plane = plane @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
     scene.add_triangles(plane.astype(np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32))
-    hits = scene.cast_rays(o3d.core.Tensor(pixel_rays(intr)))
+    directions = pixel_directions(intr)
+    rays = np.concatenate([np.zeros_like(directions), directions], axis=-1)
+    hits = scene.cast_rays(o3d.core.Tensor(rays))
     ids = hits["geometry_ids"].numpy().view(np.int32)
     agree = ids == out.part_id
     assert agree.mean() > 0.9995  # only pixels exactly on the support's edge may differ
