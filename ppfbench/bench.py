@@ -36,6 +36,7 @@ import numpy as np
 
 from datasets.config import DATASETS, SplitPlan, profile_config
 from datasets.generate import generate, plan_jobs
+from datasets.part_names import category_part_names
 from datasets.store import open_store, write_video
 from datasets.video import FRAME_STAGES, draw_video, object_of, video_rng
 from infra.executors import local_executor, single_threaded_worker
@@ -49,6 +50,14 @@ TRACKERS = methods_in("bench")
 SPEED_TARGETS_MS = {"eyeglasses": 120.0, "drawer": 160.0}
 """PPF-Tracker's per-frame targets (median); every other PM category: 70 ms (the paper's RTX 4090
 figures, Table 1)."""
+
+GOAL_RATIO_TO_ICP = 2.0
+"""The speed goal for PPF-Tracker in every category: a median per frame at most this many times
+``icp``'s of the same run. Categories with two parts also have to take at most half their
+:data:`SPEED_TARGETS_MS` figure (35 ms)."""
+
+GOAL_FRAMES_PER_S = 50.0
+"""The speed goal for every generator, per category, at the bench's two workers."""
 
 
 def _warm(executor) -> None:
@@ -101,11 +110,14 @@ def bench_generation(frames: int, workers: int, videos: int = 4) -> list[dict]:
                         "workers": workers,
                         "wall_s": round(wall, 3),
                         "frames_per_s": round(videos * frames / wall, 1),
+                        "meets_goal": videos * frames / wall >= GOAL_FRAMES_PER_S,
                     }
                 )
+                verdict = "meets" if rows[-1]["meets_goal"] else "misses"
                 print(
                     f"  {dataset:<16} {category:<12} {rows[-1]['frames']:>5} frames  "
-                    f"{wall:6.1f} s  {rows[-1]['frames_per_s']:6.1f} frames/s"
+                    f"{wall:6.1f} s  {rows[-1]['frames_per_s']:6.1f} frames/s  "
+                    f"({verdict} the goal of {GOAL_FRAMES_PER_S:.0f})"
                 )
     finally:
         if executor is not None:
@@ -306,20 +318,31 @@ def bench_isolation(frames: int) -> list[dict]:
 
 def speed_ratios(rows: list[dict], method: str = "ppf-tracker", base: str = "icp") -> list[dict]:
     """Per category: ``method``'s median ms per frame, its ratio to ``base`` from the same run,
-    and its target (:data:`SPEED_TARGETS_MS`)."""
+    its target (:data:`SPEED_TARGETS_MS`), the goal (:data:`GOAL_RATIO_TO_ICP`; ``goal_ms``:
+    half the target for a category with two parts, else None) and whether it is met (None
+    when ``base`` has no row for the category)."""
     by_method = {r["method"]: r["categories"] for r in rows}
     if method not in by_method or base not in by_method:
         return []
     out = []
     for category, t in by_method[method].items():
         b = by_method[base].get(category)
+        target = SPEED_TARGETS_MS.get(category, 70.0)
+        goal_ms = target / 2 if len(category_part_names(category)) == 2 else None
+        ratio = t["median_ms"] / b["median_ms"] if b else None
+        meets = None
+        if ratio is not None:
+            meets = ratio <= GOAL_RATIO_TO_ICP and (goal_ms is None or t["median_ms"] <= goal_ms)
         out.append(
             {
                 "category": category,
                 "median_ms": t["median_ms"],
                 "p95_ms": t["p95_ms"],
-                "ratio_to_icp": round(t["median_ms"] / b["median_ms"], 2) if b else None,
-                "target_ms": SPEED_TARGETS_MS.get(category, 70.0),
+                "ratio_to_icp": round(ratio, 2) if ratio is not None else None,
+                "target_ms": target,
+                "goal_ratio_to_icp": GOAL_RATIO_TO_ICP,
+                "goal_ms": goal_ms,
+                "meets_goal": meets,
             }
         )
     return out
@@ -390,9 +413,13 @@ def run_bench(out: Path, frames: int = 100, workers: int = 2) -> dict:
     print("PPF-Tracker against icp (same run), median ms per frame:")
     for r in result["ppf_tracker_speed"]:
         verdict = "meets" if r["median_ms"] <= r["target_ms"] else "misses"
+        goal = f"<= {GOAL_RATIO_TO_ICP:.0f} x icp"
+        goal += f", <= {r['goal_ms']:.0f} ms" if r["goal_ms"] is not None else ""
+        reached = {True: "meets", False: "misses", None: "cannot tell"}[r["meets_goal"]]
+        ratio = "?" if r["ratio_to_icp"] is None else f"{r['ratio_to_icp']:.1f}"
         print(
-            f"  {r['category']:<12} {r['median_ms']:7.1f} ms  = {r['ratio_to_icp']:.1f} x icp  "
-            f"({verdict} the {r['target_ms']:.0f} ms target)"
+            f"  {r['category']:<12} {r['median_ms']:7.1f} ms  = {ratio} x icp  "
+            f"({verdict} the paper's {r['target_ms']:.0f} ms; {reached} the goal {goal})"
         )
     print_stage_profile(result["trackers"])
     print("tracker isolation (static, one laptop video; a frame of 3072 points and 640x480 depth):")

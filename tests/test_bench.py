@@ -22,11 +22,20 @@ def test_generation_config_has_four_train_videos_of_each_category(dataset, tmp_p
 
 def test_speed_ratios_against_icp_of_the_same_run():
     rows = [
-        {"method": "icp", "categories": {"laptop": {"median_ms": 20.0, "p95_ms": 30.0}}},
+        {
+            "method": "icp",
+            "categories": {
+                "laptop": {"median_ms": 20.0, "p95_ms": 30.0},
+                "dishwasher": {"median_ms": 20.0, "p95_ms": 30.0},
+                "eyeglasses": {"median_ms": 30.0, "p95_ms": 40.0},
+            },
+        },
         {
             "method": "ppf-tracker",
             "categories": {
                 "laptop": {"median_ms": 50.0, "p95_ms": 60.0},
+                "dishwasher": {"median_ms": 36.0, "p95_ms": 40.0},
+                "eyeglasses": {"median_ms": 55.0, "p95_ms": 60.0},
                 "drawer": {"median_ms": 150.0, "p95_ms": 170.0},
             },
         },
@@ -34,7 +43,13 @@ def test_speed_ratios_against_icp_of_the_same_run():
     out = {r["category"]: r for r in speed_ratios(rows)}
     assert out["laptop"]["ratio_to_icp"] == 2.5
     assert out["laptop"]["target_ms"] == 70.0
+    assert out["laptop"]["goal_ms"] == 35.0  # two parts: half the paper's figure
+    assert out["laptop"]["meets_goal"] is False  # 2.5 x icp
+    assert out["dishwasher"]["meets_goal"] is False  # 1.8 x icp, but 36 ms > 35
+    assert out["eyeglasses"]["goal_ms"] is None  # three parts: the ratio alone
+    assert out["eyeglasses"]["meets_goal"] is True  # 1.83 x icp
     assert out["drawer"]["ratio_to_icp"] is None  # icp has no drawer in this run
+    assert out["drawer"]["meets_goal"] is None
     assert out["drawer"]["target_ms"] == 160.0
     assert speed_ratios(rows[:1]) == []
 
