@@ -33,9 +33,10 @@ class PpfTracker:
     """PPF-Tracker: point-pair voting, keyframes and kinematic refinement.
 
     Args:
-        keyframes: ``dynamic`` (the paper's energy rule), ``fixed`` (every
-            ``keyframe_interval`` tracked frames) or ``none`` (the previous frame is always the
-            reference).
+        keyframes: ``dynamic`` (the paper's energy rule; a prismatic child part takes every
+            frame, ``TrackerConfig.sliding_keyframes``), ``fixed`` (every ``keyframe_interval``
+            tracked frames) or ``none`` (the previous frame is always the reference); the
+            ablations' ``fixed`` and ``none`` apply to every part.
         keyframe_interval: frames between keyframes in ``fixed`` mode.
         kinematics: False drops the kinematic term of the refinement.
         canonical: the part models are the ground-truth canonical part clouds (privileged:
@@ -64,6 +65,8 @@ class PpfTracker:
             if on
         )
         base = TrackerConfig().with_keyframes(mode=keyframes, interval=keyframe_interval)
+        if keyframes != "dynamic":  # an ablation's keyframe rule is every part's
+            base = dataclasses.replace(base, sliding_keyframes=None)
         self.config = dataclasses.replace(
             base,
             refine=dataclasses.replace(base.refine, use_kinematics=kinematics),

@@ -139,6 +139,17 @@ class TrackerConfig:
             opens, lies centimetres from the model and went to the cabinet beside it, leaving
             the drawer too few points to vote or register (docs/PPF_TRACKER.md has the
             validation figures).
+        sliding_keyframes: the keyframe rule of the prismatic child parts (drawers, a cutter's
+            blade): ``none`` (every tracked frame is one of theirs, so each frame's new surface
+            is fused into their models), ``fixed``, ``dynamic``, or None (``keyframes.mode``,
+            as every other part). Under the dynamic rule a part takes a keyframe only when its
+            model already explains what is seen of it (the energy below ``keyframes.phi_m``). A
+            drawer's first model holds what the camera saw of it at frame 0: a patch of its
+            front, or nothing when it is closed (an empty model has no energy and never takes a
+            keyframe). As it opens, its sides and top come into view, lie off the model and
+            keep the energy high, so its model never grows and the registration and the
+            refinement have only that patch to fit. The keyframe ablations' rules apply to
+            every part (``baselines/ppf.py``). docs/PPF_TRACKER.md has the validation figures.
         extent_momentum: weight of the previous extents in their running average.
         velocity: each child part (one that is some joint's child) starts the frame from its
             last estimate moved on by this fraction of its last frame-to-frame motion, in its
@@ -201,6 +212,7 @@ class TrackerConfig:
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
     box_prior_sliding: bool = True
+    sliding_keyframes: Literal["none", "fixed", "dynamic"] | None = "none"
     extent_momentum: float = 0.9
     velocity: float = 0.5
     correspondence_m_per_s: float | None = 0.2
@@ -248,6 +260,12 @@ class TrackerConfig:
         """A copy with keyframe settings changed (for the ablations)."""
         return dataclasses.replace(self, keyframes=dataclasses.replace(self.keyframes, **changes))
 
+    def keyframes_of(self, sliding: bool) -> KeyframeConfig:
+        """The keyframe settings of a part: ``sliding``, a prismatic child part."""
+        if sliding and self.sliding_keyframes is not None:
+            return dataclasses.replace(self.keyframes, mode=self.sliding_keyframes)
+        return self.keyframes
+
 
 DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # Chosen on validation videos (held-out train instances; for the robot, videos of another
@@ -288,8 +306,18 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # - ReArt-Videos keeps the fixed correspondence limit (``correspondence_m_per_s`` None): at
     #   stride 4 the widened one tied there (4.98 -> 5.06 degrees, 1.71 -> 1.79 cm, lost 6 ->
     #   5 of 60), where PM-Videos and the robot gained (docs/PPF_TRACKER.md).
+    # - ReArt-Videos keeps the dynamic rule for its drawers and cutter blades too
+    #   (``sliding_keyframes`` None): every frame a keyframe of theirs took its 24 drawer and
+    #   cutter validation videos (stores of seeds 0-2, stride 1) from 3.94 to 4.10 degrees and
+    #   1.79 to 2.07 cm, every part worse, none lost either way, where PM-Videos' drawers
+    #   gained (docs/PPF_TRACKER.md).
     "reart_videos": {
-        "tracker": {"velocity": 0.0, "reanchor_frames": 10, "correspondence_m_per_s": None},
+        "tracker": {
+            "velocity": 0.0,
+            "reanchor_frames": 10,
+            "correspondence_m_per_s": None,
+            "sliding_keyframes": None,
+        },
         "refine": {"kin_sigma_m": 0.004, "vote_cauchy": 2.0},
     },
     # - RobotArm-Videos (8 videos): its camera stands on a tripod, so the robot's base hardly
@@ -469,7 +497,7 @@ class PPFTracker:
         self._model_clouds[k] = o3d.geometry.PointCloud(
             o3d.utility.Vector3dVector(self._thin_models[k].points)
         )
-        keys = self.cfg.keyframes
+        keys = self.cfg.keyframes_of(k in self._sliding)
         if keys.mode != "dynamic" or keys.distance != "surface" or model.tree is None:
             self._spacings[k] = None
         elif grown and self._spacings[k] is not None:
@@ -874,14 +902,15 @@ class PPFTracker:
         for k in range(self._n_parts):
             if len(observed[k]) < self.cfg.min_part_points:
                 continue
+            keys = self.cfg.keyframes_of(k in self._sliding)
             elapsed = self._seconds_since_keyframe(k, timestamp)
             local, energy = None, float("inf")  # the observation in the part frame, if needed
-            if needs_energy(self.cfg.keyframes, elapsed):
+            if needs_energy(keys, elapsed):
                 with self.clock("keyframe_energy"):
                     local = apply(invert(self._poses[k]), observed[k])
                     model = self._models[k]
                     energy = keyframe_energy(model.points, local, model.tree, self._spacings[k])
-            if is_new_keyframe(self.cfg.keyframes, int(self._since[k]), energy, elapsed):
+            if is_new_keyframe(keys, int(self._since[k]), energy, elapsed):
                 self._keyframes[k] = self._poses[k]
                 with self.clock("model_fusion"):
                     if self._fixed_models:

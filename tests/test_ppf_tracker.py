@@ -414,8 +414,9 @@ def test_the_keyframe_energy_uses_the_spacing_of_the_model_it_meets(
 
 
 def test_the_dynamic_rule_keeps_each_keyframe_for_its_least_interval(tiny_store, checkpoints):
-    """``KeyframeConfig.min_interval_s``: no two keyframes of a part closer in time than that,
-    where the paper's rule (0) takes some that close; the timestamps are the store's."""
+    """``KeyframeConfig.min_interval_s``: no two keyframes of a part under the dynamic rule
+    closer in time than that, where the paper's rule (0) takes some that close; the timestamps
+    are the store's."""
     from baselines.ppf import PpfTracker
     from harness.episode import run_episode
 
@@ -428,8 +429,9 @@ def test_the_dynamic_rule_keeps_each_keyframe_for_its_least_interval(tiny_store,
         for meta in store.videos("test"):
             assert run_episode(tracker, store, meta.video_id).failure is None
             stamps = store.read(meta.video_id, "obs/timestamps")
-            for log in tracker._tracker.keyframe_log:
-                gaps[least] += list(np.diff(stamps[log]))
+            for k, log in enumerate(tracker._tracker.keyframe_log):
+                if k not in tracker._tracker._sliding:  # a drawer takes every frame
+                    gaps[least] += list(np.diff(stamps[log]))
     assert gaps[0.0] and min(gaps[0.0]) < 0.25
     assert gaps[0.25] and min(gaps[0.25]) >= 0.25 - 1e-6
 
@@ -660,3 +662,44 @@ def test_a_drawer_is_as_near_as_its_box_in_the_point_assignment(tiny_store, chec
             np.testing.assert_allclose(found[on][:, k], want, atol=1e-9)
     k = next(iter(sliding))
     assert (found[True][:, k] < found[False][:, k] - 0.01).any()  # the box reaches farther
+
+
+def test_a_drawer_takes_every_frame_as_keyframe_under_the_full_method(tiny_store, checkpoints):
+    """``sliding_keyframes``: in the full method a prismatic child takes a keyframe at every
+    frame it has enough points for, the cabinet keeps the dynamic rule; the ablations' rules
+    (``keyframes='fixed'``, ``'none'``) are every part's."""
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.tracker import PPFTracker
+
+    full = PpfTracker(checkpoints=str(checkpoints))
+    assert full.config.keyframes_of(True).mode == "none"
+    assert full.config.keyframes_of(False).mode == "dynamic"
+    for mode in ("fixed", "none"):
+        ablation = PpfTracker(keyframes=mode, checkpoints=str(checkpoints)).config
+        assert ablation.keyframes_of(True).mode == ablation.keyframes_of(False).mode == mode
+
+    store = open_store(tiny_store)
+    meta = store.videos("test", category="drawer")[0]
+    counts = []
+    real = PPFTracker._update_keyframes
+
+    def spy(self, observed, timestamp):
+        counts.append([len(o) for o in observed])
+        return real(self, observed, timestamp)
+
+    PPFTracker._update_keyframes = spy
+    try:
+        assert run_episode(full, store, meta.video_id).failure is None
+    finally:
+        PPFTracker._update_keyframes = real
+    tracker = full._tracker
+    enough = tracker.cfg.min_part_points
+    assert tracker._sliding
+    for k in tracker._sliding:
+        seen = [t + 1 for t, c in enumerate(counts) if c[k] >= enough]
+        assert tracker.keyframe_log[k] == [0, *seen]
+    assert max(len(tracker.keyframe_log[k]) for k in tracker._sliding) > 2
+    root = int(np.flatnonzero(tracker._roots)[0])
+    assert sum(c[root] >= enough for c in counts) > 2
+    assert len(tracker.keyframe_log[root]) <= 2  # the cabinet: a third of a second apart
