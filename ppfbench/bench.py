@@ -192,10 +192,22 @@ def _bench_store(path: str):
 
 
 def _peak_rss_mib(_: object = None) -> float:
-    """This process's peak resident memory, MiB."""
-    import resource
+    """This process's peak resident memory since it started its program, MiB.
 
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    Linux's ``VmHWM`` (``/proc/self/status``), the high-water mark of this program's own memory.
+    ``getrusage``'s ``ru_maxrss`` is no measure in a spawned worker: Linux carries the forked
+    parent's peak over the ``exec``, so every method's process reported the bench's own peak.
+    Where there is no ``/proc`` (macOS), ``ru_maxrss`` (bytes there) is the fallback."""
+    import resource
+    import sys
+
+    try:
+        with open("/proc/self/status") as status:
+            kib = next(int(line.split()[1]) for line in status if line.startswith("VmHWM:"))
+        return kib / 1024
+    except (OSError, StopIteration):
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return peak / 2**20 if sys.platform == "darwin" else peak / 1024
 
 
 def _summary_row(method: str, videos: list[tuple[str, np.ndarray, list[dict]]], peak: float):

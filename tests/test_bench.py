@@ -111,3 +111,20 @@ def test_generation_stage_times_cover_each_frame_and_change_nothing(tmp_path, ca
     print_generation_stages({"reart_videos/stapler": {**row, "measured_per_frame": 4.0}})
     out = capsys.readouterr().out
     assert "reart_videos/stapler" in out and "noise" in out and "measured" in out
+
+
+def test_peak_memory_of_a_spawned_process_is_its_own():
+    """A method's process reports its own peak, not the bench's (which it was forked from)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ppfbench.bench import _peak_rss_mib
+
+    ballast = bytearray(300 * 2**20)
+    ballast[::4096] = b"\1" * len(ballast[::4096])  # touch every page: resident
+    parent = _peak_rss_mib()
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        child = pool.submit(_peak_rss_mib).result()
+    del ballast
+    assert parent > 300
+    assert 0 < child < parent - 250
