@@ -67,9 +67,11 @@ def method_styles(per_frame: pd.DataFrame) -> dict[str, dict]:
 
     Returns:
         The first method of each group of :func:`coinciding_methods` ->
-        ``{"color", "linestyle", "marker", "label", "privileged", "members"}``; a privileged
-        method is dashed and its name carries a dagger; a group's label names every member,
-        "a = b (identical errors)".
+        ``{"color", "linestyle", "marker", "label", "tick_label", "privileged", "members"}``;
+        a privileged method is dashed and its name carries a dagger; a group's label names
+        every member, "a = b (identical errors)", and its ``tick_label`` (an axis label beside
+        a panel, where a long line would squeeze the panels to nothing) one member per line,
+        "a" over "= b".
     """
     cmap = plt.get_cmap("tab10")
     privileged = per_frame.groupby("method", sort=False)["privileged"].first().map(bool)
@@ -83,6 +85,7 @@ def method_styles(per_frame: pd.DataFrame) -> dict[str, dict]:
             "linestyle": "--" if priv else "-",
             "marker": MARKERS[i % len(MARKERS)],
             "label": label,
+            "tick_label": "\n= ".join(names),
             "privileged": priv,
             "members": members,
         }

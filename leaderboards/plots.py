@@ -210,7 +210,7 @@ def error_distributions_figure(per_frame: pd.DataFrame) -> plt.Figure:
                 for patch, (_, _, m) in zip(boxes["boxes"], kept, strict=True):
                     patch.set_facecolor(styles[m]["color"])
                     patch.set_alpha(0.6)
-            ax.set_yticks(positions, [styles[m]["label"] for m in methods], fontsize=8)
+            ax.set_yticks(positions, [styles[m]["tick_label"] for m in methods], fontsize=8)
             ax.set_xscale("log")
             plain_log_axis(ax, "x")
             ax.set_xlabel(xlabel)

@@ -455,6 +455,36 @@ def test_methods_with_identical_errors_are_drawn_once_and_named_together():
     assert len(coinciding_methods(different)) == 2  # same rotation, other translation: apart
 
 
+def test_a_long_group_of_identical_methods_leaves_the_box_panels_their_width():
+    """Five categories of box plots, one group of two long privileged names: the axis label
+    is one name per line, so the layout keeps every panel (a one-line label of 70 characters
+    beside each of five panels collapsed them, and matplotlib warned)."""
+    import warnings
+
+    frames = []
+    for category in ("laptop", "eyeglasses", "dishwasher", "scissors", "drawer"):
+        one = _robot_per_frame(
+            {"ppf-tracker": 1.0, "ppf-tracker/canonical": 1.5, "ppf-tracker/release": 1.5}
+        )
+        one["dataset"], one["category"] = "pm_videos", category
+        frames.append(one[one["part"] < 2])
+    per_frame = pd.concat(frames, ignore_index=True)
+    per_frame["privileged"] = per_frame["method"] != "ppf-tracker"
+    styles = method_styles(per_frame)
+    assert styles["ppf-tracker/canonical"]["tick_label"] == (
+        "ppf-tracker/canonical\N{DAGGER}\n= ppf-tracker/release\N{DAGGER}"
+    )
+    fig = error_distributions_figure(per_frame)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig.canvas.draw()
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(visible) == 10
+    width = fig.get_size_inches()[0] * fig.dpi
+    assert all(ax.get_window_extent().width > 0.08 * width for ax in visible)
+    plt.close(fig)
+
+
 # ---------------------------------------------------------------- recordings in the index
 
 
