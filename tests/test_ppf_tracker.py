@@ -703,3 +703,41 @@ def test_a_drawer_takes_every_frame_as_keyframe_under_the_full_method(tiny_store
     root = int(np.flatnonzero(tracker._roots)[0])
     assert sum(c[root] >= enough for c in counts) > 2
     assert len(tracker.keyframe_log[root]) <= 2  # the cabinet: a third of a second apart
+
+
+def test_a_part_without_a_model_takes_its_first_frame_with_points_as_keyframe(
+    tiny_store, checkpoints
+):
+    """An empty model (no points of the part at frame 0) has an infinite keyframe energy, so
+    under the dynamic rule alone it would never take a keyframe, nor get a model."""
+    from baselines.ppf import PpfTracker
+    from harness.episode import run_episode
+    from ppf_tracker.refine import PartModel
+    from ppf_tracker.tracker import PPFTracker
+
+    store = open_store(tiny_store)
+    meta = store.videos("test", category="laptop")[0]
+    adapter = PpfTracker(checkpoints=str(checkpoints))
+    emptied = 1  # the lid
+    real_reset, counts = PPFTracker.reset, []
+    real_update = PPFTracker._update_keyframes
+
+    def reset(self, *args, **kwargs):
+        real_reset(self, *args, **kwargs)
+        self._models[emptied] = PartModel.from_points(np.zeros((0, 3)))
+        self._thin_model(emptied)
+
+    def update(self, observed, timestamp):
+        counts.append(len(observed[emptied]))
+        return real_update(self, observed, timestamp)
+
+    PPFTracker.reset, PPFTracker._update_keyframes = reset, update
+    try:
+        assert run_episode(adapter, store, meta.video_id).failure is None
+    finally:
+        PPFTracker.reset, PPFTracker._update_keyframes = real_reset, real_update
+    tracker = adapter._tracker
+    assert tracker.cfg.keyframes_of(False).mode == "dynamic"
+    first = 1 + next(t for t, c in enumerate(counts) if c >= tracker.cfg.min_part_points)
+    assert tracker.keyframe_log[emptied][:2] == [0, first]
+    assert tracker._models[emptied].tree is not None
