@@ -910,10 +910,12 @@ class PPFTracker:
                     local = apply(invert(self._poses[k]), observed[k])
                     model = self._models[k]
                     energy = keyframe_energy(model.points, local, model.tree, self._spacings[k])
-            # a part whose model is empty (it had no points when its model was made) takes its
-            # first frame with enough points as a keyframe: an empty model's energy is inf, so
-            # the dynamic rule alone would never give it one, nor a model
-            first = self._models[k].tree is None and not self._fixed_models
+            # under the dynamic rule a part whose model is empty (it had no points when its
+            # model was made) takes its first frame with enough points as a keyframe: an empty
+            # model's energy is inf, so the rule alone would never give it one, nor a model
+            # (the fixed and none rules take their keyframes regardless of the model)
+            empty = self._models[k].tree is None and not self._fixed_models
+            first = keys.mode == "dynamic" and empty
             if first or is_new_keyframe(keys, int(self._since[k]), energy, elapsed):
                 self._keyframes[k] = self._poses[k]
                 with self.clock("model_fusion"):

@@ -709,7 +709,8 @@ def test_a_part_without_a_model_takes_its_first_frame_with_points_as_keyframe(
     tiny_store, checkpoints
 ):
     """An empty model (no points of the part at frame 0) has an infinite keyframe energy, so
-    under the dynamic rule alone it would never take a keyframe, nor get a model."""
+    under the dynamic rule alone it would never take a keyframe, nor get a model; the fixed
+    rule of the ablation keeps its interval."""
     from baselines.ppf import PpfTracker
     from harness.episode import run_episode
     from ppf_tracker.refine import PartModel
@@ -717,27 +718,33 @@ def test_a_part_without_a_model_takes_its_first_frame_with_points_as_keyframe(
 
     store = open_store(tiny_store)
     meta = store.videos("test", category="laptop")[0]
-    adapter = PpfTracker(checkpoints=str(checkpoints))
     emptied = 1  # the lid
-    real_reset, counts = PPFTracker.reset, []
-    real_update = PPFTracker._update_keyframes
+    real_reset, real_update = PPFTracker.reset, PPFTracker._update_keyframes
+    counts = []
 
     def reset(self, *args, **kwargs):
         real_reset(self, *args, **kwargs)
         self._models[emptied] = PartModel.from_points(np.zeros((0, 3)))
         self._thin_model(emptied)
+        counts.clear()
 
     def update(self, observed, timestamp):
         counts.append(len(observed[emptied]))
         return real_update(self, observed, timestamp)
 
+    logs = {}
     PPFTracker.reset, PPFTracker._update_keyframes = reset, update
     try:
-        assert run_episode(adapter, store, meta.video_id).failure is None
+        for rule in ("dynamic", "fixed"):
+            adapter = PpfTracker(keyframes=rule, checkpoints=str(checkpoints))
+            assert run_episode(adapter, store, meta.video_id).failure is None
+            logs[rule] = adapter._tracker.keyframe_log[emptied]
+            assert adapter._tracker.cfg.keyframes_of(False).mode == rule
     finally:
         PPFTracker.reset, PPFTracker._update_keyframes = real_reset, real_update
-    tracker = adapter._tracker
-    assert tracker.cfg.keyframes_of(False).mode == "dynamic"
-    first = 1 + next(t for t, c in enumerate(counts) if c >= tracker.cfg.min_part_points)
-    assert tracker.keyframe_log[emptied][:2] == [0, first]
-    assert tracker._models[emptied].tree is not None
+    enough = adapter._tracker.cfg.min_part_points
+    first = 1 + next(t for t, c in enumerate(counts) if c >= enough)
+    assert logs["dynamic"][:2] == [0, first]
+    interval = adapter._tracker.cfg.keyframes.interval
+    assert logs["fixed"] == [0, *range(interval, len(counts) + 1, interval)]
+    assert first < min(interval, len(counts))  # the dynamic rule took one the fixed did not
