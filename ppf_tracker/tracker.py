@@ -145,11 +145,12 @@ class TrackerConfig:
             as every other part). Under the dynamic rule a part takes a keyframe only when its
             model already explains what is seen of it (the energy below ``keyframes.phi_m``). A
             drawer's first model holds what the camera saw of it at frame 0: a patch of its
-            front, or nothing when it is closed (an empty model has no energy and never takes a
-            keyframe). As it opens, its sides and top come into view, lie off the model and
-            keep the energy high, so its model never grows and the registration and the
-            refinement have only that patch to fit. The keyframe ablations' rules apply to
-            every part (``baselines/ppf.py``). docs/PPF_TRACKER.md has the validation figures.
+            front, or nothing when it is closed (an empty model takes its first frame with
+            enough points, ``_update_keyframes``, and is a patch then). As it opens, its sides
+            and top come into view, lie off the model and keep the energy high, so its model
+            never grows and the registration and the refinement have only that patch to fit.
+            The keyframe ablations' rules apply to every part (``baselines/ppf.py``).
+            docs/PPF_TRACKER.md has the validation figures.
         extent_momentum: weight of the previous extents in their running average.
         velocity: each child part (one that is some joint's child) starts the frame from its
             last estimate moved on by this fraction of its last frame-to-frame motion, in its
