@@ -32,7 +32,14 @@ import numpy as np
 import zarr
 from zarr.codecs import ZstdCodec
 
-from datasets.checksums import ATTRIBUTE, ChecksumMismatch, verify, video_checksums
+from datasets.checksums import (
+    ALGORITHM_ATTRIBUTE,
+    ATTRIBUTE,
+    CURRENT,
+    ChecksumMismatch,
+    verify,
+    video_checksums,
+)
 from datasets.video_meta import VideoMeta
 from infra.storage import Location
 
@@ -166,7 +173,8 @@ def write_video(
                 compressors=COMPRESSORS,
             )
             arr[...] = data
-    group.attrs.update({**attrs, ATTRIBUTE: video_checksums(typed["obs"], typed["gt"])})
+    sums = video_checksums(typed["obs"], typed["gt"], CURRENT)
+    group.attrs.update({**attrs, ATTRIBUTE: sums, ALGORITHM_ATTRIBUTE: CURRENT})
     final = loc / "videos" / video_id
     final.remove()
     partial.move_to(final)
@@ -252,10 +260,13 @@ class Store:
                 data = arr.get_orthogonal_selection((np.asarray(frames, dtype=np.int64),))
         except Exception as exc:  # zarr and its codecs raise many types for damaged chunks
             raise StoreError(f"{where}: {name} cannot be read ({type(exc).__name__})") from None
+        meta = self.video(video_id)
         try:
-            verify(self.video(video_id).checksums, name, data, frames)
+            verify(meta.checksums, name, data, frames, meta.checksum_algorithm)
         except ChecksumMismatch as exc:
             raise StoreError(f"{where}: {exc}: the data changed after it was written") from None
+        except ValueError as exc:  # a digest this version does not know (a newer writer's)
+            raise StoreError(f"{where}: {exc}") from None
         return data
 
     def verify_data(self, video_id: str) -> None:

@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from datasets.checksums import ALGORITHM_ATTRIBUTE, ATTRIBUTE, LEGACY
 from geometry.camera import Intrinsics
 
 COMMON_KEYS = (
@@ -162,7 +163,13 @@ class VideoMeta:
     def checksums(self) -> Mapping[str, list[str]]:
         """Per array, its per-frame checksums (:mod:`datasets.checksums`); empty in a store
         written before they existed."""
-        return self.extra.get("checksums", {})
+        return self.extra.get(ATTRIBUTE, {})
+
+    @property
+    def checksum_algorithm(self) -> str:
+        """The digest of :attr:`checksums` (``datasets.checksums.ALGORITHMS``); a video written
+        before the attribute existed has BLAKE2b's (``datasets.checksums.LEGACY``)."""
+        return self.extra.get(ALGORITHM_ATTRIBUTE, LEGACY)
 
     @property
     def n_parts(self) -> int:

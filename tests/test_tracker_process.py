@@ -250,6 +250,46 @@ def test_a_changed_store_is_refused_by_validate_and_evaluate(tiny_store, tmp_pat
     assert bad.exit_code == 2 and "gt/part_labels cannot be read" in bad.output
 
 
+def test_checksums_of_a_video_written_before_the_algorithm_attribute_are_still_checked(
+    tiny_store, tmp_path
+):
+    import zarr
+    from typer.testing import CliRunner
+
+    from datasets.checksums import ALGORITHM_ATTRIBUTE, ATTRIBUTE, CURRENT, WHOLE, digest
+    from datasets.store import StoreError, open_store
+    from ppfbench.cli import app
+
+    runner = CliRunner()
+    store = _copy(tiny_store, tmp_path)
+    root = zarr.open_group(str(store), mode="r+")
+    vid = next(v for v in root["videos"] if root[f"videos/{v}"].attrs["split"] == "test")
+    group = root[f"videos/{vid}"]
+    assert group.attrs[ALGORITHM_ATTRIBUTE] == CURRENT
+    poses = group["gt/poses"][...]
+    assert group.attrs[ATTRIBUTE]["gt/poses"][3] == digest(poses[3])
+    # the layout before the attribute: no algorithm named, BLAKE2b's sums
+    sums = {
+        key: [digest(group[key][...], "blake2b-64")]
+        if key in WHOLE
+        else [digest(f, "blake2b-64") for f in group[key][...]]
+        for key in group.attrs[ATTRIBUTE]
+    }
+    attrs = {k: v for k, v in group.attrs.asdict().items() if k != ALGORITHM_ATTRIBUTE}
+    group.attrs.clear()
+    group.attrs.update({**attrs, ATTRIBUTE: sums})
+    assert sums["gt/poses"][3] != digest(poses[3])  # the two digests differ
+    ok = runner.invoke(app, ["validate", str(store)])
+    assert ok.exit_code == 0 and "matches its checksums" in ok.output
+    group["gt/poses"][3] = np.broadcast_to(np.eye(4), poses.shape[1:])
+    bad = runner.invoke(app, ["validate", str(store)])
+    assert bad.exit_code == 2 and "gt/poses frame 3 does not match its checksum" in bad.output
+    # a digest this version does not know: one sentence
+    group.attrs[ALGORITHM_ATTRIBUTE] = "md4-64"
+    with pytest.raises(StoreError, match="unknown checksum algorithm 'md4-64'"):
+        open_store(store).read(vid, "gt/poses")
+
+
 def test_outermost_keeps_the_paths_no_other_covers():
     from harness.tracker_process import outermost
 
