@@ -65,10 +65,10 @@ def video_checksums(
     for group, arrays in (("obs", obs), ("gt", gt)):
         for name, data in arrays.items():
             key = f"{group}/{name}"
-            sums = (
-                [digest(data, algorithm)] if key in WHOLE else [digest(f, algorithm) for f in data]
-            )
-            out[key] = sums
+            if key in WHOLE:
+                out[key] = [digest(data, algorithm)]
+            else:
+                out[key] = [digest(f, algorithm) for f in data]
     return out
 
 

@@ -34,6 +34,7 @@ from zarr.codecs import ZstdCodec
 
 from datasets.checksums import (
     ALGORITHM_ATTRIBUTE,
+    ALGORITHMS,
     ATTRIBUTE,
     CURRENT,
     ChecksumMismatch,
@@ -261,12 +262,15 @@ class Store:
         except Exception as exc:  # zarr and its codecs raise many types for damaged chunks
             raise StoreError(f"{where}: {name} cannot be read ({type(exc).__name__})") from None
         meta = self.video(video_id)
+        if meta.checksum_algorithm not in ALGORITHMS:  # a newer writer's digest
+            raise StoreError(
+                f"{where}: unknown checksum algorithm {meta.checksum_algorithm!r} (this version"
+                f" knows {', '.join(ALGORITHMS)})"
+            )
         try:
             verify(meta.checksums, name, data, frames, meta.checksum_algorithm)
         except ChecksumMismatch as exc:
             raise StoreError(f"{where}: {exc}: the data changed after it was written") from None
-        except ValueError as exc:  # a digest this version does not know (a newer writer's)
-            raise StoreError(f"{where}: {exc}") from None
         return data
 
     def verify_data(self, video_id: str) -> None:
