@@ -169,6 +169,27 @@ def test_the_wire_carries_data_never_code():
         receive(forged)
 
 
+def test_the_wire_returns_every_array_as_sent_and_refuses_a_cut_message():
+    import io
+
+    sent = {
+        "depth": np.random.default_rng(0).random((48, 64), dtype=np.float32),
+        "mask": np.arange(12).reshape(3, 4) % 3 == 0,
+        "strided": np.arange(10, dtype=np.uint16)[::2],  # not contiguous: written as C order
+        "fortran": np.asfortranarray(np.arange(6.0).reshape(2, 3)),
+        "none": np.zeros((0, 3), np.float64),
+    }
+    buf = io.BytesIO()
+    send(buf, "step", None, **sent)
+    message = buf.getvalue()
+    _, _, got = receive(io.BytesIO(message))
+    for name, value in sent.items():
+        assert got[name].dtype == value.dtype and np.array_equal(got[name], value), name
+        assert got[name].flags.c_contiguous and got[name].flags.writeable
+    with pytest.raises(EOFError):
+        receive(io.BytesIO(message[:-5]))
+
+
 def _cmdline(process: psutil.Process) -> str:
     try:
         return " ".join(process.cmdline())

@@ -27,16 +27,22 @@ class WireError(ValueError):
 
 
 def send(stream: BinaryIO, kind: str, fields: dict[str, Any] | None = None, **arrays) -> None:
-    """Write one message: JSON ``fields`` and named numpy arrays."""
+    """Write one message: JSON ``fields`` and named numpy arrays.
+
+    Each array is written from its own buffer (a 640 x 480 depth image is 1.2 MB a frame), not
+    copied into one message first.
+    """
     specs, payload = [], []
     for name, value in arrays.items():
         a = np.ascontiguousarray(value)
         if a.dtype.name not in DTYPES:
             raise WireError(f"array {name} has dtype {a.dtype.name}, not one of {sorted(DTYPES)}")
         specs.append({"name": name, "dtype": a.dtype.name, "shape": list(a.shape)})
-        payload.append(a.tobytes())
+        payload.append(a.reshape(-1).view(np.uint8).data)
     header = json.dumps({"type": kind, "fields": fields or {}, "arrays": specs}).encode()
-    stream.write(struct.pack(">I", len(header)) + header + b"".join(payload))
+    stream.write(struct.pack(">I", len(header)) + header)
+    for data in payload:
+        stream.write(data)
     stream.flush()
 
 
@@ -45,6 +51,16 @@ def _read_exactly(stream: BinaryIO, n: int) -> bytes:
     if data is None or len(data) != n:
         raise EOFError("the other side closed the pipe")
     return data
+
+
+def _read_into(stream: BinaryIO, buffer: memoryview) -> None:
+    """Fill ``buffer`` from the stream (the array's own memory: no copy in between)."""
+    got = 0
+    while got < len(buffer):
+        n = stream.readinto(buffer[got:])
+        if not n:
+            raise EOFError("the other side closed the pipe")
+        got += n
 
 
 def receive(stream: BinaryIO) -> tuple[str, dict[str, Any], dict[str, np.ndarray]]:
@@ -75,6 +91,7 @@ def receive(stream: BinaryIO) -> tuple[str, dict[str, Any], dict[str, np.ndarray
         nbytes = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
         if nbytes > MAX_ARRAY_BYTES:
             raise WireError(f"array {name} of {nbytes} bytes is over the limit")
-        raw = bytearray(_read_exactly(stream, nbytes))
-        arrays[name] = np.frombuffer(raw, dtype=dtype).reshape(shape)
+        out = np.empty(shape, dtype=dtype)
+        _read_into(stream, memoryview(out.reshape(-1).view(np.uint8)))
+        arrays[name] = out
     return kind, fields, arrays
