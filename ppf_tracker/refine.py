@@ -25,9 +25,11 @@ validation video jumped from 2.6 to 36 degrees for one frame, which counts the t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
 
 from geometry.rigid import apply, invert
 from ppf_tracker.keyframes import sample_spacing
@@ -61,6 +63,16 @@ class RefineConfig:
             times the time between the two frames (None: off). It decides only where the other
             terms are flat: a rotationally symmetric root (a robot's base) turned about its
             axis under the kinematic pull of its neighbours without it.
+        joint_motion_deg_per_s: a quadratic prior on every revolute joint's motion since the
+            previous frame: the child's rotation relative to its parent, against that relative
+            rotation in ``joint_motion_reference``, its sigma this rate times the time between
+            the two frames (None: off; also off with ``use_kinematics`` False, as it reads the
+            joints). A link that is nearly symmetric about its own joint axis (a robot's last
+            link) is otherwise free to turn about it.
+        joint_motion_reference: what the joint motion prior holds the joints to: the frame's
+            ``"prediction"`` or the previous frame's ``"estimate"`` (the same where
+            ``TrackerConfig.velocity`` is 0). The prediction carries a turn of the previous
+            frames on; the estimate holds a joint where it was.
         damping: Levenberg-Marquardt damping added to the normal equations' diagonal.
         model_points: at most this many points of a part's model enter the geometric term (an
             even stride through the model; the term is a mean, so its scale is unchanged).
@@ -78,6 +90,8 @@ class RefineConfig:
     vote_cauchy: float = 1.0
     root_motion_deg_per_s: float | None = 30.0
     root_motion_m_per_s: float = 0.3
+    joint_motion_deg_per_s: float | None = None
+    joint_motion_reference: Literal["prediction", "estimate"] = "prediction"
     damping: float = 1e-6
     model_points: int = 600
 
@@ -239,6 +253,8 @@ def refine_poses(
     return_energy: bool = False,
     previous: np.ndarray | None = None,
     motion_weights: np.ndarray | None = None,
+    joint_reference: np.ndarray | None = None,
+    joint_motion_weight: float = 0.0,
 ) -> np.ndarray | tuple[np.ndarray, float]:
     """Refined (K, 4, 4) poses from the voted (K, 4, 4) ones (and the objective there, with
     ``return_energy``).
@@ -251,11 +267,25 @@ def refine_poses(
         start: (K, 4, 4) where the iterations start (default: the votes).
         previous: (K, 4, 4) the previous frame's estimates, and ``motion_weights`` (K, 6) the
             motion prior's inverse sigmas per part (rotation rad, translation m; 0: no prior).
+        joint_reference: (K, 4, 4) the poses whose joint rotations the joint motion prior holds,
+            and ``joint_motion_weight`` its inverse variance, 1 / rad^2 (0 or no reference: no
+            prior; ``RefineConfig.joint_motion_deg_per_s``).
     """
     poses = (votes if start is None else start).copy()
     models = [thin_model(m, cfg.model_points) for m in models]
     trees = [cKDTree(o) if len(o) else None for o in observed]
-    fixed = (votes, models, observed, trees, constraints, cfg, previous, motion_weights)
+    fixed = (
+        votes,
+        models,
+        observed,
+        trees,
+        constraints,
+        cfg,
+        previous,
+        motion_weights,
+        joint_reference,
+        joint_motion_weight,
+    )
     energy, h, g = _linearise(poses, *fixed)
     lam = 0.0
     for _ in range(cfg.iterations):
@@ -286,6 +316,8 @@ def _linearise(
     cfg: RefineConfig,
     previous: np.ndarray | None = None,
     motion_weights: np.ndarray | None = None,
+    joint_reference: np.ndarray | None = None,
+    joint_motion_weight: float = 0.0,
 ) -> tuple[float, np.ndarray, np.ndarray]:
     """The objective at ``poses`` (Huber and Cauchy weighted, as iteratively reweighted least
     squares sees it) and its Gauss-Newton normal equations ``(h, g)``."""
@@ -332,7 +364,44 @@ def _linearise(
         for c in constraints:
             energy += float(np.sum(constraint_residuals(c, poses) ** 2)) / cfg.kin_sigma_m**2
             _add_constraint(h, g, c, poses, 1 / cfg.kin_sigma_m**2)
+        if joint_reference is not None and joint_motion_weight > 0:
+            energy += _add_joint_motion(
+                h, g, constraints, poses, joint_reference, joint_motion_weight
+            )
     return energy, h, g
+
+
+def _add_joint_motion(
+    h: np.ndarray,
+    g: np.ndarray,
+    constraints: list[JointConstraint],
+    poses: np.ndarray,
+    reference: np.ndarray,
+    weight: float,
+) -> float:
+    """Accumulate the joint motion prior of every revolute joint; returns its energy.
+
+    The residual is ``r = log(R_p^T R_c M^T)`` (parent frame, radians), ``M`` the relative
+    rotation in ``reference``. Under the increments ``R -> exp(omega) R`` it moves by
+    ``R_p^T (omega_c - omega_p)`` to first order, so its Gauss-Newton blocks are ``+-w I`` on
+    the two rotations and its gradient ``+-w R_p r``.
+    """
+    revolute = [c.joint for c in constraints if c.slide_direction is None and not c.turn_axis]
+    if not revolute:
+        return 0.0
+    a = np.array([j.parent for j in revolute])
+    b = np.array([j.child for j in revolute])
+    rp, rc = poses[a, :3, :3], poses[b, :3, :3]
+    before = np.swapaxes(reference[a, :3, :3], 1, 2) @ reference[b, :3, :3]
+    r = Rotation.from_matrix(np.swapaxes(rp, 1, 2) @ rc @ np.swapaxes(before, 1, 2)).as_rotvec()
+    eye = weight * np.eye(3)
+    for i, (pa, ch) in enumerate(zip(a, b, strict=True)):
+        grad = weight * (rp[i] @ r[i])
+        for k, sign in ((ch, 1.0), (pa, -1.0)):
+            g[6 * k : 6 * k + 3] += sign * grad
+            for m, sign_m in ((ch, 1.0), (pa, -1.0)):
+                h[6 * k : 6 * k + 3, 6 * m : 6 * m + 3] += sign * sign_m * eye
+    return float(weight * np.sum(r * r))
 
 
 def _add_constraint(

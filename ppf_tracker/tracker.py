@@ -353,6 +353,12 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   and stride 4 from 14.02 to 13.12 (sampling seed 1: 11.10 -> 9.71 and 15.52 -> 12.71),
     #   while a link was lost in more videos (stride 1: 13 -> 17 and 17 -> 18 of 20; stride
     #   4: 16 -> 16 and 17 -> 19): lower errors on the whole, more excursions past 30 degrees.
+    #   A prior on each revolute joint's turn since the prediction (``joint_motion_deg_per_s``
+    #   30, 2026-12-24) holds the nearly symmetric hand, which the prediction and its own
+    #   geometry let turn end over end: the 20 validation videos went from 9.07 to 7.22
+    #   degrees at stride 1 (a link lost in 9 instead of 16), sampling seed 1 10.46 -> 8.63
+    #   (15 -> 9), stride 4 12.31 -> 10.71 (14 either way); 15, 60 and 120 degrees/s and the
+    #   previous estimate as its reference in docs/PPF_TRACKER.md.
     "robotarm_videos": {
         "tracker": {"remove_support": True, "level_root": "every", "velocity": 0.85},
         "refine": {
@@ -360,6 +366,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
             "root_motion_deg_per_s": 3.0,
             "root_motion_m_per_s": 0.03,
             "vote_cauchy": 2.0,
+            "joint_motion_deg_per_s": 30.0,
         },
         "keyframes": {"distance": "points", "min_interval_s": 0.0},
     },
@@ -593,6 +600,8 @@ class PPFTracker:
                 ]
             )
         previous = self._poses
+        joint_reference = estimated if refine_cfg.joint_motion_reference == "estimate" else previous
+        joint_weight = self._joint_motion_weight(timestamp)
         motion = self._motion_weights(timestamp)
 
         def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
@@ -606,6 +615,8 @@ class PPFTracker:
                 return_energy=True,
                 previous=previous,
                 motion_weights=motion,
+                joint_reference=joint_reference,
+                joint_motion_weight=joint_weight,
             )
 
         with clock("refinement"):
@@ -770,6 +781,16 @@ class PPFTracker:
             cfg.root_motion_deg_per_s * dt, cfg.root_motion_m_per_s * dt
         )
         return weights
+
+    def _joint_motion_weight(self, timestamp: float | None) -> float:
+        """The joint motion prior's inverse variance (1 / rad^2) for a frame at ``timestamp``
+        (seconds): ``refine.joint_motion_deg_per_s`` times the time since the previous tracked
+        frame is its sigma (0: off, or no time to measure it by)."""
+        rate = self.cfg.refine.joint_motion_deg_per_s
+        if rate is None or timestamp is None or self._time is None:
+            return 0.0
+        sigma = np.deg2rad(rate) * max(float(timestamp) - self._time, 1e-3)
+        return float(1 / sigma**2)
 
     def _support(self, points: np.ndarray) -> Support | None:
         """The support plane of the (N, 3) cloud under the current estimates (None: none

@@ -1,14 +1,25 @@
 """The support plane is dropped only where it is one (below the object, outside its boxes);
-the refinement never ends above the energy it started from; the root-motion prior holds a
-part whose geometry cannot place it."""
+the refinement never ends above the energy it started from; the root-motion and joint-motion
+priors hold a part whose geometry cannot place it."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from ppf_tracker.lie import so3_exp
-from ppf_tracker.refine import PartModel, RefineConfig, refine_poses, sigma_weights
+from geometry.rigid import apply
+from ppf_tracker.kinematics import Joint, joint_constraints
+from ppf_tracker.lie import so3_exp, so3_log
+from ppf_tracker.refine import (
+    PartModel,
+    RefineConfig,
+    _add_joint_motion,
+    _apply_increment,
+    refine_poses,
+    sigma_weights,
+)
 from ppf_tracker.support import find_support, fit_plane, levelled
 
 
@@ -147,3 +158,68 @@ def test_levelling_removes_the_tilt_and_keeps_the_turn_and_position() -> None:
     assert np.allclose(between[:, 2], [0, 0, 1], atol=1e-6)
     assert abs(np.arctan2(between[1, 0], between[0, 0]) - 0.05) < 5e-3
     assert np.allclose(levelled(pose, support.normal), pose, atol=1e-5)
+
+
+def _arm_with_a_round_link(rng: np.random.Generator):
+    """An observable base box and, on top of it, a cylinder turning about the joint's z axis:
+    part models, their true camera poses and the joint constraint."""
+    base = rng.uniform(-1, 1, (600, 3)) * [0.1, 0.06, 0.04]
+    truth = np.tile(np.eye(4), (2, 1, 1))
+    truth[:, :3, 3] = [0, 0, 1.0]
+    truth[1, :3, 3] += [0, 0, 0.14]  # the cylinder's centre, 10 cm above the base's top
+    joint = Joint("revolute", 0, 1, np.array([0.0, 0, 1]), np.array([0.0, 0, 0.04]))
+    return [base, _cylinder(rng)], truth, joint_constraints([joint], truth)
+
+
+def test_the_joint_motion_prior_holds_a_turn_about_the_joint() -> None:
+    rng = np.random.default_rng(4)
+    models, truth, constraints = _arm_with_a_round_link(rng)
+    observed = [apply(truth[k], m) for k, m in enumerate(models)]
+    votes = truth.copy()
+    votes[1, :3, :3] = so3_exp(np.array([0, 0, 0.07]))  # the link's vote turns it about the joint
+    cfg = RefineConfig(iterations=6, vote_cauchy=1e6, root_motion_deg_per_s=None)
+    parts = [PartModel.from_points(m) for m in models]
+    args = (votes, parts, observed, constraints, cfg, truth)
+    free = refine_poses(*args, previous=truth)
+    weight = 1 / np.deg2rad(0.2) ** 2
+    held = refine_poses(*args, previous=truth, joint_reference=truth, joint_motion_weight=weight)
+
+    def turn(p: np.ndarray) -> float:  # the link's turn relative to the base, degrees
+        return float(np.degrees(np.linalg.norm(so3_log(p[0, :3, :3].T @ p[1, :3, :3]))))
+
+    assert turn(free) > 2.0 and turn(held) < 0.5 * turn(free)
+    # a prior that is off changes nothing
+    off = refine_poses(*args, previous=truth, joint_reference=truth, joint_motion_weight=0.0)
+    assert np.array_equal(off, free)
+    # nor does it without the kinematic term (the no-kin ablation drops every joint term)
+    no_kin = (votes, parts, observed, constraints, replace(cfg, use_kinematics=False), truth)
+    assert np.array_equal(
+        refine_poses(*no_kin, previous=truth, joint_reference=truth, joint_motion_weight=weight),
+        refine_poses(*no_kin, previous=truth),
+    )
+
+
+def test_the_joint_motion_prior_s_gradient_is_its_energy_s() -> None:
+    rng = np.random.default_rng(5)
+    _, truth, constraints = _arm_with_a_round_link(rng)
+    poses = truth.copy()
+    poses[1, :3, :3] = so3_exp(np.array([0.01, -0.02, 0.3]))
+    poses[0, :3, :3] = so3_exp(np.array([0.05, 0.02, -0.1]))
+
+    def energy(p: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        h, g = np.zeros((12, 12)), np.zeros(12)
+        return _add_joint_motion(h, g, constraints, p, truth, 2.0), h, g
+
+    e0, h, g = energy(poses)
+    assert e0 == pytest.approx(
+        2.0 * np.linalg.norm(so3_log(poses[0, :3, :3].T @ poses[1, :3, :3])) ** 2
+    )
+    step = 1e-6
+    numeric = np.zeros(12)
+    for i in range(12):
+        delta = np.zeros(12)
+        delta[i] = step
+        numeric[i] = (energy(_apply_increment(poses, delta))[0] - e0) / step
+    # E = w |r|^2, so dE/d(delta) = 2 w J^T r = 2 g (first order in r: 0.3 rad here)
+    assert np.allclose(numeric, 2 * g, atol=0.05 * np.abs(numeric).max())
+    assert np.allclose(numeric[[3, 4, 5, 9, 10, 11]], 0.0, atol=1e-4)  # no translation in it
