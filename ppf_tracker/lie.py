@@ -37,7 +37,8 @@ def so3_exp(w: np.ndarray) -> np.ndarray:
 
 
 def so3_log(r: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation matrix -> rotation vector (3,) radians, angle in [0, pi]."""
+    """(3, 3) or (K, 3, 3) rotation matrices -> rotation vectors (3,) or (K, 3), radians, angle
+    in [0, pi]."""
     return Rotation.from_matrix(np.asarray(r, dtype=np.float64)).as_rotvec()
 
 

@@ -29,12 +29,11 @@ from typing import Literal
 
 import numpy as np
 from scipy.spatial import cKDTree
-from scipy.spatial.transform import Rotation
 
 from geometry.rigid import apply, invert
 from ppf_tracker.keyframes import sample_spacing
 from ppf_tracker.kinematics import JointConstraint, constraint_residuals, turn_axis_rows
-from ppf_tracker.lie import se3_exp, se3_log, skew
+from ppf_tracker.lie import se3_exp, se3_log, skew, so3_log
 
 
 @dataclass(frozen=True)
@@ -393,7 +392,7 @@ def _add_joint_motion(
     b = np.array([j.child for j in revolute])
     rp, rc = poses[a, :3, :3], poses[b, :3, :3]
     before = np.swapaxes(reference[a, :3, :3], 1, 2) @ reference[b, :3, :3]
-    r = Rotation.from_matrix(np.swapaxes(rp, 1, 2) @ rc @ np.swapaxes(before, 1, 2)).as_rotvec()
+    r = so3_log(np.swapaxes(rp, 1, 2) @ rc @ np.swapaxes(before, 1, 2))
     eye = weight * np.eye(3)
     for i, (pa, ch) in enumerate(zip(a, b, strict=True)):
         grad = weight * (rp[i] @ r[i])
