@@ -354,7 +354,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   while a link was lost in more videos (stride 1: 13 -> 17 and 17 -> 18 of 20; stride
     #   4: 16 -> 16 and 17 -> 19): lower errors on the whole, more excursions past 30 degrees.
     #   A prior on each revolute joint's turn since the prediction (``joint_motion_deg_per_s``
-    #   30, 2026-12-24) holds the nearly symmetric hand, which the prediction and its own
+    #   30, 2026-12-24), meant for the nearly symmetric hand, which the prediction and its own
     #   geometry let turn end over end: the 20 validation videos went from 9.07 to 7.22
     #   degrees at stride 1 (a link lost in 9 instead of 16), sampling seed 1 10.46 -> 8.63
     #   (15 -> 9), stride 4 12.31 -> 10.71 (14 either way); 15, 60 and 120 degrees/s and the
@@ -601,8 +601,8 @@ class PPFTracker:
             )
         previous = self._poses
         joint_reference = estimated if refine_cfg.joint_motion_reference == "estimate" else previous
-        joint_weight = self._joint_motion_weight(timestamp)
-        motion = self._motion_weights(timestamp)
+        joint_weight = self._joint_motion_weight(timestamp)  # before _motion_weights moves
+        motion = self._motion_weights(timestamp)  # the clock (self._time) on to this frame
 
         def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
             return refine_poses(
@@ -785,7 +785,8 @@ class PPFTracker:
     def _joint_motion_weight(self, timestamp: float | None) -> float:
         """The joint motion prior's inverse variance (1 / rad^2) for a frame at ``timestamp``
         (seconds): ``refine.joint_motion_deg_per_s`` times the time since the previous tracked
-        frame is its sigma (0: off, or no time to measure it by)."""
+        frame is its sigma (0: off, or no time to measure it by). Call it before
+        :meth:`_motion_weights`, which sets ``self._time`` to this frame's."""
         rate = self.cfg.refine.joint_motion_deg_per_s
         if rate is None or timestamp is None or self._time is None:
             return 0.0
