@@ -4,6 +4,7 @@ and each is blocked, refused or scored honestly; the tests say which."""
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
@@ -32,6 +33,15 @@ FAILING = ("test-quitter", "test-falsy-uses")
 # The plugin trackers read and write fixed paths (plugin_trackers.HINT and NOTES), so under
 # `make test`'s pytest-xdist workers every test of this file runs on one worker, one at a time.
 pytestmark = pytest.mark.xdist_group("plugin-tracker-fixed-paths")
+
+
+@pytest.fixture(autouse=True)
+def _remove_the_hint():
+    """The hint a test leaves for the cheating plugins goes when the test ends."""
+    from tests.plugin_trackers import HINT
+
+    yield
+    Path(HINT).unlink(missing_ok=True)
 
 
 def _evaluate(store, out, methods, *extra):
@@ -197,11 +207,19 @@ def _cmdline(process: psutil.Process) -> str:
         return ""
 
 
-def _start(store, out, *extra):
+def _start(store, out, scratch: Path, *extra):
+    """The driver, its temporary folders (the tracker processes' scratch folders among them)
+    under ``scratch``: a killed driver cannot remove them, and they must not pile up in /tmp."""
     argv = [sys.executable, "-m", "ppfbench.cli", "evaluate", "--data", str(store)]
     argv += ["--methods", "test-sleeper", "--out", str(out), "--workers", "2", *extra]
+    scratch.mkdir()
     proc = subprocess.Popen(
-        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "TMPDIR": str(scratch)},
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:  # until both workers host a tracker process
@@ -214,7 +232,7 @@ def _start(store, out, *extra):
 
 
 def test_workers_and_tracker_processes_die_with_a_killed_driver(tiny_store, plugins, tmp_path):
-    proc, kids = _start(tiny_store, tmp_path / "r")
+    proc, kids = _start(tiny_store, tmp_path / "r", tmp_path / "tmp")
     proc.kill()  # kill -9: nothing of the driver runs any more
     proc.wait()
     gone, alive = psutil.wait_procs(kids, timeout=15)
@@ -222,12 +240,14 @@ def test_workers_and_tracker_processes_die_with_a_killed_driver(tiny_store, plug
 
 
 def test_ctrl_c_prints_one_line(tiny_store, plugins, tmp_path):
-    proc, _ = _start(tiny_store, tmp_path / "r")
+    proc, _ = _start(tiny_store, tmp_path / "r", tmp_path / "tmp")
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)  # as a terminal's Ctrl-C reaches the driver
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "Traceback" not in err and "interrupted" in err, err[-2000:]
+    # an interrupted run removes the tracker processes' scratch folders
+    assert not list((tmp_path / "tmp").glob("ppfbench-tracker-*"))
 
 
 def _copy(store, tmp_path):

@@ -119,8 +119,10 @@ def test_cuda_without_a_gpu_is_one_sentence(tiny_store, tmp_path) -> None:
         train_category(open_store(tiny_store), "laptop", tmp_path / "x.pt", cfg)
 
 
-def test_render_workers_die_with_a_killed_training(tiny_store) -> None:
-    """kill -9 of the training process ends its render workers too (they used to render on)."""
+def test_render_workers_die_with_a_killed_training(tiny_store, tmp_path) -> None:
+    """kill -9 of the training process ends its render workers too (they used to render on).
+    Their object folders, which no killed process can remove, go under ``tmp_path``."""
+    import os
     import subprocess
     import sys
     import time
@@ -141,7 +143,10 @@ def test_render_workers_die_with_a_killed_training(tiny_store) -> None:
         "time.sleep(120)\n"
     )
     proc = subprocess.Popen(
-        [sys.executable, "-c", script, str(tiny_store)], stdout=subprocess.PIPE, text=True
+        [sys.executable, "-c", script, str(tiny_store)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "TMPDIR": str(tmp_path)},
     )
     try:
         assert proc.stdout.readline().strip() == "ready"
