@@ -548,7 +548,9 @@ class PPFTracker:
             for k in range(self._n_parts):
                 self.keyframe_log[k].append(self._frame)
             return self._poses.copy(), self._extents.copy()
-        refine_cfg = self._refine_config(timestamp)
+        dt = self._seconds_since_last_frame(timestamp)
+        self._time = None if timestamp is None else float(timestamp)  # the clock on to this frame
+        refine_cfg = self._refine_config(dt)
         clock = self.clock
         clock.new_frame()
         with clock("prediction"):
@@ -591,7 +593,7 @@ class PPFTracker:
         with clock("observed"):
             observed = self._observed_parts(points, cloud, labels)
         start = self._poses if self.cfg.refine.start_from_previous else votes
-        reach = self._slide_reach(timestamp)
+        reach = self._slide_reach(dt)
         with clock("icp_align"):
             start = np.stack(
                 [
@@ -601,8 +603,8 @@ class PPFTracker:
             )
         previous = self._poses
         joint_reference = estimated if refine_cfg.joint_motion_reference == "estimate" else previous
-        joint_weight = self._joint_motion_weight(timestamp)  # before _motion_weights moves
-        motion = self._motion_weights(timestamp)  # the clock (self._time) on to this frame
+        joint_weight = self._joint_motion_weight(dt)
+        motion = self._motion_weights(dt)
 
         def refine(begin: np.ndarray) -> tuple[np.ndarray, float]:
             return refine_poses(
@@ -768,29 +770,35 @@ class PPFTracker:
             out[k] = extrapolate_pose(self._before[k], self._poses[k], self.cfg.velocity)
         return out
 
-    def _motion_weights(self, timestamp: float | None) -> np.ndarray | None:
-        """(K, 6) inverse sigmas of the root parts' motion prior since the previous frame."""
-        cfg = self.cfg.refine
-        if timestamp is None or self._time is None or cfg.root_motion_deg_per_s is None:
-            self._time = timestamp
+    def _seconds_since_last_frame(self, timestamp: float | None) -> float | None:
+        """Seconds from the previous tracked frame (or frame 0) to a frame at ``timestamp``;
+        None where either time is unknown. Every rate of the tracker's settings (the priors'
+        sigmas, the correspondence limit, the slide limit) is multiplied by it."""
+        if timestamp is None or self._time is None:
             return None
-        dt = max(float(timestamp) - self._time, 1e-3)
-        self._time = float(timestamp)
+        return float(timestamp) - self._time
+
+    def _motion_weights(self, dt: float | None) -> np.ndarray | None:
+        """(K, 6) inverse sigmas of the root parts' motion prior over ``dt`` seconds since the
+        previous frame (None: off, or no time to measure it by)."""
+        cfg = self.cfg.refine
+        if dt is None or cfg.root_motion_deg_per_s is None:
+            return None
+        dt = max(dt, 1e-3)
         weights = np.zeros((self._n_parts, 6))
         weights[self._roots] = sigma_weights(
             cfg.root_motion_deg_per_s * dt, cfg.root_motion_m_per_s * dt
         )
         return weights
 
-    def _joint_motion_weight(self, timestamp: float | None) -> float:
-        """The joint motion prior's inverse variance (1 / rad^2) for a frame at ``timestamp``
-        (seconds): ``refine.joint_motion_deg_per_s`` times the time since the previous tracked
-        frame is its sigma (0: off, or no time to measure it by). Call it before
-        :meth:`_motion_weights`, which sets ``self._time`` to this frame's."""
+    def _joint_motion_weight(self, dt: float | None) -> float:
+        """The joint motion prior's inverse variance (1 / rad^2) over ``dt`` seconds since the
+        previous tracked frame: ``refine.joint_motion_deg_per_s`` times ``dt`` is its sigma
+        (0: off, or no time to measure it by)."""
         rate = self.cfg.refine.joint_motion_deg_per_s
-        if rate is None or timestamp is None or self._time is None:
+        if rate is None or dt is None:
             return 0.0
-        sigma = np.deg2rad(rate) * max(float(timestamp) - self._time, 1e-3)
+        sigma = np.deg2rad(rate) * max(dt, 1e-3)
         return float(1 / sigma**2)
 
     def _support(self, points: np.ndarray) -> Support | None:
@@ -824,27 +832,27 @@ class PPFTracker:
         keep = ~support.on_plane
         return points[keep] if keep.sum() >= self.cfg.points // 4 else points
 
-    def _refine_config(self, timestamp: float | None) -> RefineConfig:
-        """The refinement's settings for a frame at ``timestamp`` (seconds): the correspondence
-        limit widened to ``correspondence_m_per_s`` times the time since the last tracked frame
-        where that is farther (see :class:`TrackerConfig`)."""
+    def _refine_config(self, dt: float | None) -> RefineConfig:
+        """The refinement's settings for a frame ``dt`` seconds after the last tracked one: the
+        correspondence limit widened to ``correspondence_m_per_s`` times ``dt`` where that is
+        farther (see :class:`TrackerConfig`)."""
         cfg = self.cfg.refine
         rate = self.cfg.correspondence_m_per_s
-        if rate is None or timestamp is None or self._time is None:
+        if rate is None or dt is None:
             return cfg
-        reach = rate * (float(timestamp) - self._time)
+        reach = rate * dt
         if reach <= cfg.max_correspondence_m:
             return cfg
         return dataclasses.replace(cfg, max_correspondence_m=reach)
 
-    def _slide_reach(self, timestamp: float | None) -> float | None:
-        """Metres a prismatic child may slide since the previous tracked frame
-        (``max_slide_m_per_s`` times the time between the two; None: no limit, or the first
+    def _slide_reach(self, dt: float | None) -> float | None:
+        """Metres a prismatic child may slide in the ``dt`` seconds since the previous tracked
+        frame (``max_slide_m_per_s`` times ``dt``; None: no limit, no time, or the first
         tracked frame)."""
         rate = self.cfg.max_slide_m_per_s
-        if rate is None or timestamp is None or self._time is None or self._frame <= 1:
+        if rate is None or dt is None or self._frame <= 1:
             return None
-        return rate * max(float(timestamp) - self._time, 1e-3)
+        return rate * max(dt, 1e-3)
 
     def _align(
         self,

@@ -542,7 +542,7 @@ def test_the_motion_prior_holds_the_root_and_leaves_the_children(tiny_store, che
     tracker = PPFTracker(load_checkpoint(checkpoints / "pm_videos" / "laptop.pt"))
     points = store.read(meta.video_id, "obs/points", [0])[0]
     tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
-    weights = tracker._motion_weights(0.5)  # half a second after frame 0
+    weights = tracker._motion_weights(0.5)  # half a second after frame 0 (dt, seconds)
     refine = tracker.cfg.refine
     root = sigma_weights(refine.root_motion_deg_per_s * 0.5, refine.root_motion_m_per_s * 0.5)
     np.testing.assert_allclose(weights[0], root)
