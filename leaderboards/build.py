@@ -30,6 +30,7 @@ path of this machine.
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from concurrent.futures import Executor
@@ -216,6 +217,21 @@ def link_recordings(out: Path, recordings: Sequence[Path]) -> Path:
     return index
 
 
+def _one_store_rows(per_frame: pd.DataFrame, runs: list[dict]) -> pd.DataFrame:
+    """The per-frame rows of the datasets whose results folders were all made on one store
+    (the same store attributes): only there are two methods' videos the same videos, as the
+    means table's paired intervals need."""
+    stores: dict[str, set[str]] = {}
+    for run in runs:
+        attrs = run.get("store_attrs") or {}
+        key = json.dumps(attrs, sort_keys=True, default=str)
+        stores.setdefault(str(attrs.get("dataset", "")), set()).add(key)
+    one = [d for d, keys in stores.items() if len(keys) == 1]
+    if not len(per_frame):
+        return per_frame
+    return per_frame[per_frame["dataset"].isin(one)]
+
+
 def write_leaderboards(
     results_dirs: list[Path],
     out: Path,
@@ -248,7 +264,8 @@ def write_leaderboards(
     written: list[Path] = []
     for table in tables:
         written += write_table(table, shown, out)
-    (out / MEANS).write_text(means_markdown(summary, load_reported()), encoding="utf-8")
+    means = means_markdown(summary, load_reported(), _one_store_rows(per_frame, runs))
+    (out / MEANS).write_text(means, encoding="utf-8")
     written.append(out / MEANS)
     (out / VERSUS).write_text(versus_markdown(summary), encoding="utf-8")
     written.append(out / VERSUS)

@@ -5,7 +5,9 @@ Per dataset and method: the mean over every (category, part) of the per-part mea
 translation errors (each category-part weighs the same, as the paper's tables average), the
 mean 5deg5cm accuracy, the share of videos with a part lost (over all videos of the dataset),
 failed videos, and the median per-frame time over categories. The paper's PPF-Tracker row of
-the dataset's table is averaged the same way over the category-parts it reports.
+the dataset's table is averaged the same way over the category-parts it reports. Given the
+per-frame rows, each mean has its bootstrap interval over the test videos beside it, and the
+paired difference from PPF-Tracker's (:mod:`leaderboards.uncertainty`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,10 @@ import numpy as np
 import pandas as pd
 
 from leaderboards.formatting import DAGGER
+from leaderboards.uncertainty import DRAWS, mean_intervals
+
+REFERENCE = "ppf-tracker"
+"""The method every other row's difference is taken from."""
 
 PAPER_TABLES = {"pm_videos": "table1", "reart_videos": "table3", "robotarm_videos": "table4"}
 """The paper's table of each dataset (leaderboards/reported_tables.csv)."""
@@ -75,10 +81,29 @@ def _cell(value: float, digits: int) -> str:
     return "–" if pd.isna(value) else f"{value:.{digits}f}"
 
 
-def means_markdown(summary: pd.DataFrame, reported: pd.DataFrame) -> str:
-    """The means table of every dataset of ``summary`` as Markdown."""
+def _with_interval(value: float, low: float, high: float) -> str:
+    """``3.41 (3.16–3.67)``: a mean and its interval (the mean alone where there is none)."""
+    if pd.isna(low) or pd.isna(high):
+        return _cell(value, 2)
+    return f"{_cell(value, 2)} ({low:.2f}–{high:.2f})"
+
+
+def _difference(value: float, low: float, high: float) -> str:
+    """``+0.08 (−0.10, +0.27)``: a paired difference and its interval."""
+    if pd.isna(value):
+        return "–"
+    return f"{value:+.2f} ({low:+.2f}, {high:+.2f})"
+
+
+def means_markdown(
+    summary: pd.DataFrame, reported: pd.DataFrame, per_frame: pd.DataFrame | None = None
+) -> str:
+    """The means table of every dataset of ``summary`` as Markdown; with ``per_frame`` (the
+    same results' per-frame rows, one store per dataset) every mean gets its bootstrap interval
+    and its paired difference from :data:`REFERENCE`."""
     means = method_means(summary)
     paper = reported_means(reported)
+    spread = per_frame is not None and len(per_frame) > 0
     lines = [
         "# Means over category-parts",
         "",
@@ -88,26 +113,51 @@ def means_markdown(summary: pd.DataFrame, reported: pd.DataFrame) -> str:
         "paper's row averages its PPF-Tracker row over the category-parts it reports, on its "
         "own data.",
     ]
-    for dataset, g in means.groupby("dataset", sort=False):
+    if spread:
         lines += [
             "",
-            f"## {dataset}",
-            "",
-            "| method | rotation (deg) | translation (cm) | 5deg5cm (%) | lost | failed "
-            "| ms/frame |",
-            "|---|---:|---:|---:|---:|---:|---:|",
+            f"In brackets: the 95% interval of a mean over {DRAWS} bootstrap draws of the test "
+            "videos (each category's videos drawn with replacement); Δ: the row's mean less "
+            f"{REFERENCE}'s, with its interval over the same draws, paired by video (an "
+            "interval that holds 0 is a difference these videos cannot tell from chance; "
+            "leaderboards/uncertainty.py).",
         ]
+    for dataset, g in means.groupby("dataset", sort=False):
+        head = "| method | rotation (deg) | translation (cm) | 5deg5cm (%) | lost | failed "
+        rule = "|---|---:|---:|---:|---:|---:|---:|"
+        intervals = None
+        if spread:
+            rows = per_frame[per_frame["dataset"] == dataset]
+            if len(rows):
+                intervals = mean_intervals(rows, REFERENCE).set_index("method")
+                head += "| Δ rotation (deg) | Δ translation (cm) "
+                rule += "---:|---:|"
+        lines += ["", f"## {dataset}", "", head + "| ms/frame |", rule]
         for r in g.itertuples():
             name = f"{r.method}{DAGGER}" if r.privileged else r.method
+            rot, trans, extra = _cell(r.rot_err_deg, 2), _cell(r.trans_err_cm, 2), ""
+            if intervals is not None:
+                i = intervals.loc[r.method] if r.method in intervals.index else None
+                if i is not None:
+                    rot = _with_interval(r.rot_err_deg, i.rot_err_deg_low, i.rot_err_deg_high)
+                    trans = _with_interval(r.trans_err_cm, i.trans_err_m_low, i.trans_err_m_high)
+                diffs = [
+                    "–"
+                    if i is None or r.method == REFERENCE
+                    else _difference(i[f"{e}_diff"], i[f"{e}_diff_low"], i[f"{e}_diff_high"])
+                    for e in ("rot_err_deg", "trans_err_m")
+                ]
+                extra = f" {diffs[0]} | {diffs[1]} |"
             lines.append(
-                f"| {name} | {_cell(r.rot_err_deg, 2)} | {_cell(r.trans_err_cm, 2)} | "
-                f"{_cell(r.acc_5deg5cm_pct, 1)} | {_cell(r.lost_any_share, 2)} | "
-                f"{r.n_failed}/{r.n_videos} | {_cell(r.median_ms, 0)} |"
+                f"| {name} | {rot} | {trans} | {_cell(r.acc_5deg5cm_pct, 1)} | "
+                f"{_cell(r.lost_any_share, 2)} | {r.n_failed}/{r.n_videos} |{extra} "
+                f"{_cell(r.median_ms, 0)} |"
             )
         if dataset in paper:
             p = paper[dataset]
+            dashes = " – | – |" if intervals is not None else ""
             lines.append(
                 f"| PPF-Tracker, reported (paper) | {_cell(p['rot_err_deg'], 2)} | "
-                f"{_cell(p['trans_err_cm'], 2)} | – | – | – | – |"
+                f"{_cell(p['trans_err_cm'], 2)} | – | – | – |{dashes} – |"
             )
     return "\n".join(lines) + "\n"

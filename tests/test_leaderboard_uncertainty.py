@@ -1,0 +1,107 @@
+"""Bootstrap intervals of the means table (leaderboards/uncertainty.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from leaderboards.uncertainty import mean_intervals
+
+
+def _per_frame(shift: float = 1.0) -> pd.DataFrame:
+    """Two categories (laptop: parts 0 and 1, 6 videos; drawer: part 0, 4 videos) of 5 frames
+    per video; method "b" is method "a" plus ``shift`` degrees and cm on every frame."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for category, parts, videos in (("laptop", (0, 1), 6), ("drawer", (0,), 4)):
+        for v in range(videos):
+            hard = 5.0 * v  # videos differ a lot: the unpaired intervals are wide
+            for part in parts:
+                for frame in range(5):
+                    rot = hard + rng.random()
+                    trans = 0.01 * (hard + rng.random())
+                    for method, extra in (("a", 0.0), ("b", shift)):
+                        rows.append(
+                            {
+                                "dataset": "pm_videos",
+                                "method": method,
+                                "category": category,
+                                "video": f"{category}-{v:04d}",
+                                "part": part,
+                                "frame": frame,
+                                "rot_err_deg": rot + extra,
+                                "trans_err_m": trans + extra / 100,
+                            }
+                        )
+    return pd.DataFrame(rows)
+
+
+def test_the_measured_mean_is_the_means_tables_and_the_paired_difference_is_exact() -> None:
+    per_frame = _per_frame()
+    out = mean_intervals(per_frame, reference="a").set_index("method")
+    cells = per_frame[per_frame["method"] == "a"].groupby(["category", "part"])
+    assert out.loc["a", "rot_err_deg"] == pytest.approx(cells["rot_err_deg"].mean().mean())
+    assert out.loc["a", "trans_err_m"] == pytest.approx(100 * cells["trans_err_m"].mean().mean())
+    for name in ("rot_err_deg", "trans_err_m"):
+        a = out.loc["a"]
+        assert a[f"{name}_low"] < a[name] < a[f"{name}_high"]
+        assert a[f"{name}_high"] - a[f"{name}_low"] > 5.0  # the videos differ by 5 a step
+        # "b" is "a" plus 1 on every frame: every draw's difference is 1, so the paired
+        # interval has no width, however wide each method's own interval is
+        b = out.loc["b"]
+        assert b[f"{name}_diff"] == pytest.approx(1.0)
+        assert b[f"{name}_diff_low"] == pytest.approx(1.0)
+        assert b[f"{name}_diff_high"] == pytest.approx(1.0)
+        assert a[f"{name}_diff"] == 0.0
+
+
+def test_the_draws_are_the_same_on_every_run_and_a_noisy_difference_holds_zero() -> None:
+    per_frame = _per_frame(shift=0.0)
+    noise = np.random.default_rng(5).normal(0.0, 1.0, size=len(per_frame))
+    per_frame.loc[per_frame["method"] == "b", "rot_err_deg"] += noise[per_frame["method"] == "b"]
+    first = mean_intervals(per_frame, reference="a")
+    pd.testing.assert_frame_equal(first, mean_intervals(per_frame, reference="a"))
+    b = first.set_index("method").loc["b"]
+    assert b["rot_err_deg_diff_low"] < 0.0 < b["rot_err_deg_diff_high"]
+    assert np.isnan(mean_intervals(per_frame, reference=None)["rot_err_deg_diff"]).all()
+
+
+def test_the_means_table_shows_the_intervals_and_the_differences() -> None:
+    from leaderboards.means import means_markdown
+
+    per_frame = _per_frame()
+    per_frame["method"] = per_frame["method"].map({"a": "ppf-tracker", "b": "icp"})
+    cells = per_frame.groupby(["method", "category", "part"], sort=False)
+    summary = cells[["rot_err_deg", "trans_err_m"]].mean().reset_index()
+    summary = summary.assign(
+        dataset="pm_videos", privileged=False, acc_5deg5cm=0.5, lost_any_share=0.0,
+        n_failed=0, n_videos=5, median_ms=10.0,
+    )  # fmt: skip
+    reported = pd.DataFrame(columns=["table", "method", "variant", "rot_err_deg", "trans_err_m"])
+    plain = means_markdown(summary, reported)
+    text = means_markdown(summary, reported, per_frame)
+    assert "Δ rotation" not in plain and "| Δ rotation (deg) | Δ translation (cm) |" in text
+    icp = next(line for line in text.splitlines() if line.startswith("| icp |"))
+    assert "+1.00 (+1.00, +1.00) | +1.00 (+1.00, +1.00) |" in icp
+    ours = next(line for line in text.splitlines() if line.startswith("| ppf-tracker |"))
+    assert ours.count("(") == 2 and "| – | – |" in ours  # its intervals; no difference to itself
+
+
+def test_only_datasets_measured_on_one_store_get_paired_intervals() -> None:
+    """Two results folders of one dataset made on stores of different seeds hold different
+    videos under the same ids: that dataset's rows are left out of the intervals."""
+    from leaderboards.build import _one_store_rows
+
+    per_frame = pd.concat(
+        [_per_frame().assign(dataset="pm_videos"), _per_frame().assign(dataset="reart_videos")]
+    )
+    runs = [
+        {"store_attrs": {"dataset": "pm_videos", "seed": 0}},
+        {"store_attrs": {"dataset": "pm_videos", "seed": 0}},
+        {"store_attrs": {"dataset": "reart_videos", "seed": 0}},
+        {"store_attrs": {"dataset": "reart_videos", "seed": 1}},
+    ]
+    kept = _one_store_rows(per_frame, runs)
+    assert set(kept["dataset"]) == {"pm_videos"}
+    assert len(kept) == (per_frame["dataset"] == "pm_videos").sum()
