@@ -31,6 +31,20 @@ def format_number(value: float | None, decimals: int | None) -> str:
     return np.format_float_positional(value, precision=2, unique=False, fractional=False, trim="-")
 
 
+def format_interval(value: float, low: float, high: float, decimals: int) -> str:
+    """A mean and its interval, "3.41 (3.16–3.67)"; the mean alone without an interval."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return format_number(value, decimals)
+    return f"{format_number(value, decimals)} ({low:.{decimals}f}–{high:.{decimals}f})"
+
+
+def format_difference(value: float, low: float, high: float, decimals: int) -> str:
+    """A signed difference and its interval, "+0.08 (-0.10, +0.27)"; "–" when missing."""
+    if value is None or not np.isfinite(value):
+        return DASH
+    return f"{value:+.{decimals}f} ({low:+.{decimals}f}, {high:+.{decimals}f})"
+
+
 def format_parts(values: Sequence[float], decimals: int | None) -> str:
     """Per-part values as one cell, "a, b" in part order; "–" when every value is missing."""
     if len(values) == 0 or all(not np.isfinite(v) for v in values):

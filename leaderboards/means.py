@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from leaderboards.formatting import DAGGER
+from leaderboards.formatting import DAGGER, format_difference, format_interval
 from leaderboards.uncertainty import DRAWS, mean_intervals
 
 REFERENCE = "ppf-tracker"
@@ -81,20 +81,6 @@ def _cell(value: float, digits: int) -> str:
     return "–" if pd.isna(value) else f"{value:.{digits}f}"
 
 
-def _with_interval(value: float, low: float, high: float) -> str:
-    """``3.41 (3.16–3.67)``: a mean and its interval (the mean alone where there is none)."""
-    if pd.isna(low) or pd.isna(high):
-        return _cell(value, 2)
-    return f"{_cell(value, 2)} ({low:.2f}–{high:.2f})"
-
-
-def _difference(value: float, low: float, high: float) -> str:
-    """``+0.08 (−0.10, +0.27)``: a paired difference and its interval."""
-    if pd.isna(value):
-        return "–"
-    return f"{value:+.2f} ({low:+.2f}, {high:+.2f})"
-
-
 def means_markdown(
     summary: pd.DataFrame, reported: pd.DataFrame, per_frame: pd.DataFrame | None = None
 ) -> str:
@@ -139,12 +125,16 @@ def means_markdown(
             if intervals is not None:
                 i = intervals.loc[r.method] if r.method in intervals.index else None
                 if i is not None:
-                    rot = _with_interval(r.rot_err_deg, i.rot_err_deg_low, i.rot_err_deg_high)
-                    trans = _with_interval(r.trans_err_cm, i.trans_err_m_low, i.trans_err_m_high)
+                    rot = format_interval(r.rot_err_deg, i.rot_err_deg_low, i.rot_err_deg_high, 2)
+                    trans = format_interval(
+                        r.trans_err_cm, i.trans_err_m_low, i.trans_err_m_high, 2
+                    )
                 diffs = [
                     "–"
                     if i is None or r.method == REFERENCE
-                    else _difference(i[f"{e}_diff"], i[f"{e}_diff_low"], i[f"{e}_diff_high"])
+                    else format_difference(
+                        i[f"{e}_diff"], i[f"{e}_diff_low"], i[f"{e}_diff_high"], 2
+                    )
                     for e in ("rot_err_deg", "trans_err_m")
                 ]
                 extra = f" {diffs[0]} | {diffs[1]} |"
