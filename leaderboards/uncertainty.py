@@ -42,14 +42,15 @@ class VideoCells:
         videos: per category, its video ids (sorted); a cell's videos are its category's.
         sums: per error name, per category, (M, P, V) sums over each video's frames of that
             category's P parts (in ``cells`` order), V its videos.
-        frames: per category, (M, P, V) the number of scored frames.
+        frames: per error name, per category, (M, P, V) the number of frames with that error
+            (a NaN error counts in neither, as the summary's means skip it).
     """
 
     methods: tuple[str, ...]
     cells: tuple[tuple[str, int], ...]
     videos: dict[str, tuple[str, ...]]
     sums: dict[str, dict[str, np.ndarray]]
-    frames: dict[str, np.ndarray]
+    frames: dict[str, dict[str, np.ndarray]]
 
 
 def video_cells(per_frame: pd.DataFrame) -> VideoCells:
@@ -59,8 +60,10 @@ def video_cells(per_frame: pd.DataFrame) -> VideoCells:
     keys = ["method", "category", "part", "video"]
     grouped = per_frame.groupby(keys, sort=False)
     totals = grouped[list(ERRORS)].sum()
-    counts = grouped.size()
-    cells, videos, sums, frames = [], {}, {name: {} for name in ERRORS}, {}
+    counts = grouped[list(ERRORS)].count()
+    cells, videos = [], {}
+    sums: dict[str, dict[str, np.ndarray]] = {name: {} for name in ERRORS}
+    frames: dict[str, dict[str, np.ndarray]] = {name: {} for name in ERRORS}
     for category, rows in per_frame.groupby("category", sort=True):
         parts = sorted(rows["part"].unique())
         ids = tuple(sorted(rows["video"].unique()))
@@ -72,7 +75,9 @@ def video_cells(per_frame: pd.DataFrame) -> VideoCells:
             sums[name][category] = (
                 totals[name].reindex(full, fill_value=0.0).to_numpy(float).reshape(shape)
             )
-        frames[category] = counts.reindex(full, fill_value=0).to_numpy(float).reshape(shape)
+            frames[name][category] = (
+                counts[name].reindex(full, fill_value=0).to_numpy(float).reshape(shape)
+            )
     return VideoCells(methods, tuple(cells), videos, sums, frames)
 
 
@@ -106,7 +111,7 @@ def resampled_means(
         per_cell = []
         for category, counts in weights.items():
             total = np.einsum("dv,mpv->dmp", counts, cells.sums[name][category])
-            n = np.einsum("dv,mpv->dmp", counts, cells.frames[category])
+            n = np.einsum("dv,mpv->dmp", counts, cells.frames[name][category])
             with np.errstate(invalid="ignore", divide="ignore"):
                 per_cell.append(total / n)
         stacked = np.concatenate(per_cell, axis=2)  # (draws + 1, M, C)

@@ -56,6 +56,14 @@ def test_the_measured_mean_is_the_means_tables_and_the_paired_difference_is_exac
         assert a[f"{name}_diff"] == 0.0
 
 
+def test_a_nan_error_counts_in_neither_the_sum_nor_the_frames() -> None:
+    per_frame = _per_frame()
+    per_frame.loc[per_frame.index[::7], "rot_err_deg"] = np.nan
+    out = mean_intervals(per_frame, reference="a").set_index("method")
+    cells = per_frame[per_frame["method"] == "a"].groupby(["category", "part"])
+    assert out.loc["a", "rot_err_deg"] == pytest.approx(cells["rot_err_deg"].mean().mean())
+
+
 def test_the_draws_are_the_same_on_every_run_and_a_noisy_difference_holds_zero() -> None:
     per_frame = _per_frame(shift=0.0)
     noise = np.random.default_rng(5).normal(0.0, 1.0, size=len(per_frame))
