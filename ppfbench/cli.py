@@ -757,6 +757,27 @@ def leaderboard(
 
 
 @app.command()
+def compare(
+    before: Annotated[str, typer.Argument(metavar="BEFORE", help="A results folder.")],
+    after: Annotated[
+        str, typer.Argument(metavar="AFTER", help="A results folder of the same store.")
+    ],
+    methods: Annotated[
+        str | None, typer.Option(help="Comma-separated methods (default: those in both).")
+    ] = None,
+) -> None:
+    """Each method's means before and after, and their difference with a paired interval."""
+    from leaderboards.build import read_results
+    from leaderboards.compare import CompareError, compare_markdown, compare_results
+
+    try:
+        table = compare_results(read_results(before), read_results(after), _names(methods))
+    except (CompareError, ValueError, FileNotFoundError) as exc:
+        fail(str(exc))
+    typer.echo(compare_markdown(table, before, after), nl=False)
+
+
+@app.command()
 def inspect(
     results: Annotated[
         str, typer.Argument(metavar="RESULTS", help="A results folder (path or URL).")

@@ -113,3 +113,41 @@ def test_only_datasets_measured_on_one_store_get_paired_intervals() -> None:
     kept = _one_store_rows(per_frame, runs)
     assert set(kept["dataset"]) == {"pm_videos"}
     assert len(kept) == (per_frame["dataset"] == "pm_videos").sum()
+
+
+def test_compare_puts_two_runs_of_one_store_side_by_side_and_refuses_two_stores(
+    tiny_store, tmp_path
+) -> None:
+    """``ppfbench compare``: real evaluate runs of one store (every frame, every second frame);
+    a folder whose run.json names another store is refused in one sentence, exit status 2."""
+    import json
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from ppfbench.cli import app
+
+    runner = CliRunner()
+    folders = {}
+    for stride in (1, 2):
+        out = tmp_path / f"s{stride}"
+        args = ["evaluate", "--data", str(tiny_store), "--methods", "static,icp", "--out", str(out)]
+        result = runner.invoke(app, [*args, "--frame-stride", str(stride), "--workers", "1"])
+        assert result.exit_code == 0, result.output
+        folders[stride] = out
+    result = runner.invoke(app, ["compare", str(folders[1]), str(folders[2])])
+    assert result.exit_code == 0, result.output
+    lines = {line.split(" | ")[1]: line for line in result.output.splitlines() if "| " in line}
+    assert {"static", "icp"} <= set(lines)
+    assert " -> " in lines["icp"] and "(" in lines["icp"]
+
+    other = tmp_path / "other"
+    shutil.copytree(folders[2], other)
+    run = json.loads((other / "run.json").read_text())
+    run["store_attrs"]["seed"] = run["store_attrs"].get("seed", 0) + 1
+    (other / "run.json").write_text(json.dumps(run))
+    result = runner.invoke(app, ["compare", str(folders[1]), str(other)])
+    assert result.exit_code == 2
+    assert "different stores" in result.output and "Traceback" not in result.output
+    result = runner.invoke(app, ["compare", str(folders[1]), str(folders[2]), "--methods", "x"])
+    assert result.exit_code == 2 and "not in both folders: x" in result.output

@@ -1,0 +1,129 @@
+"""Two results folders of the same videos side by side: did a change move a method's means?
+
+``ppfbench compare BEFORE AFTER`` answers the question every tuning step asks (a new setting, a
+new checkpoint, another revision of a method): per method present in both folders, the mean over
+category-parts before and after and the difference with its 95% interval, the videos resampled
+in pairs (:mod:`leaderboards.uncertainty`), and the share of videos with a part lost. Both folders
+must have been made on one store (the same store attributes), so that a video id names the same
+video in both.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from leaderboards.build import Results
+from leaderboards.formatting import format_difference, format_number
+from leaderboards.uncertainty import DRAWS, mean_intervals
+
+COMPARE_COLUMNS = [
+    "dataset", "method", "videos", "rot_before", "rot_after", "rot_diff", "rot_diff_low",
+    "rot_diff_high", "trans_before", "trans_after", "trans_diff", "trans_diff_low",
+    "trans_diff_high", "lost_before", "lost_after",
+]  # fmt: skip
+"""Rotation in degrees, translation in centimetres, lost as the share of videos."""
+
+
+class CompareError(ValueError):
+    """Two results folders that cannot be compared (one sentence for the user)."""
+
+
+def _store_key(run: dict) -> str:
+    return json.dumps(run.get("store_attrs") or {}, sort_keys=True, default=str)
+
+
+def _lost_share(rows: pd.DataFrame) -> float:
+    return float(rows.groupby("video")["lost"].any().mean()) if len(rows) else float("nan")
+
+
+def compare_results(before: Results, after: Results, methods: tuple[str, ...] = ()) -> pd.DataFrame:
+    """Each method's means in two results folders of one store, and their paired difference.
+
+    Args:
+        before, after: the folders (``leaderboards.build.read_results``).
+        methods: the methods compared (default: every method with rows in both).
+
+    Returns:
+        One row per (dataset, method), columns :data:`COMPARE_COLUMNS`; ``videos`` counts the
+        videos with rows in both folders (only those are compared).
+
+    Raises:
+        CompareError: different stores, no per-frame rows, or no method to compare.
+    """
+    if _store_key(before.run) != _store_key(after.run):
+        raise CompareError(
+            f"{before.folder} and {after.folder} were made on different stores (their run.json "
+            "store attributes differ), so their videos are not the same videos."
+        )
+    if not len(before.per_frame) or not len(after.per_frame):
+        empty = before.folder if not len(before.per_frame) else after.folder
+        raise CompareError(f"{empty} has no per-frame rows (every video failed?).")
+    common = [
+        m for m in dict.fromkeys(before.per_frame["method"]) if m in set(after.per_frame["method"])
+    ]
+    wanted = list(methods) or common
+    missing = [m for m in wanted if m not in common]
+    if missing:
+        raise CompareError(
+            f"not in both folders: {', '.join(missing)}; in both: {', '.join(common) or 'none'}."
+        )
+    rows = []
+    for method in wanted:
+        a = before.per_frame[before.per_frame["method"] == method]
+        b = after.per_frame[after.per_frame["method"] == method]
+        videos = sorted(set(a["video"]) & set(b["video"]))
+        a, b = a[a["video"].isin(videos)], b[b["video"].isin(videos)]
+        for dataset in dict.fromkeys(a["dataset"]):
+            da, db = a[a["dataset"] == dataset], b[b["dataset"] == dataset]
+            both = pd.concat([da.assign(method="before"), db.assign(method="after")])
+            res = mean_intervals(both, reference="before").set_index("method")
+            was, out = res.loc["before"], res.loc["after"]
+            rows.append(
+                {
+                    "dataset": dataset,
+                    "method": method,
+                    "videos": int(da["video"].nunique()),
+                    "rot_before": was["rot_err_deg"],
+                    "rot_after": out["rot_err_deg"],
+                    "rot_diff": out["rot_err_deg_diff"],
+                    "rot_diff_low": out["rot_err_deg_diff_low"],
+                    "rot_diff_high": out["rot_err_deg_diff_high"],
+                    "trans_before": was["trans_err_m"],
+                    "trans_after": out["trans_err_m"],
+                    "trans_diff": out["trans_err_m_diff"],
+                    "trans_diff_low": out["trans_err_m_diff_low"],
+                    "trans_diff_high": out["trans_err_m_diff_high"],
+                    "lost_before": _lost_share(da),
+                    "lost_after": _lost_share(db),
+                }
+            )
+    return pd.DataFrame(rows, columns=COMPARE_COLUMNS)
+
+
+def compare_markdown(table: pd.DataFrame, before: str, after: str) -> str:
+    """:func:`compare_results` as a Markdown table, with what its columns mean."""
+    lines = [
+        f"before: {before}",
+        f"after: {after}",
+        "",
+        "Means over category-parts of the videos in both; Δ: after less before, with its 95% "
+        f"interval over {DRAWS} bootstrap draws of those videos, paired (an interval that "
+        "holds 0: these videos cannot tell the two apart); lost: the share of videos with a "
+        "part lost.",
+        "",
+        "| dataset | method | videos | rotation (deg) | Δ rotation | translation (cm) "
+        "| Δ translation | lost |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.dataset} | {r.method} | {r.videos} | "
+            f"{format_number(r.rot_before, 2)} -> {format_number(r.rot_after, 2)} | "
+            f"{format_difference(r.rot_diff, r.rot_diff_low, r.rot_diff_high, 2)} | "
+            f"{format_number(r.trans_before, 2)} -> {format_number(r.trans_after, 2)} | "
+            f"{format_difference(r.trans_diff, r.trans_diff_low, r.trans_diff_high, 2)} | "
+            f"{format_number(r.lost_before, 2)} -> {format_number(r.lost_after, 2)} |"
+        )
+    return "\n".join(lines) + "\n"
