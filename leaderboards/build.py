@@ -264,10 +264,11 @@ def write_leaderboards(
     written: list[Path] = []
     for table in tables:
         written += write_table(table, shown, out)
-    means = means_markdown(summary, load_reported(), _one_store_rows(per_frame, runs))
+    paired = _one_store_rows(per_frame, runs)
+    means = means_markdown(summary, load_reported(), paired)
     (out / MEANS).write_text(means, encoding="utf-8")
     written.append(out / MEANS)
-    (out / VERSUS).write_text(versus_markdown(summary), encoding="utf-8")
+    (out / VERSUS).write_text(versus_markdown(summary, per_frame=paired), encoding="utf-8")
     written.append(out / VERSUS)
     plots = write_plots(per_frame, out / "plots", executor)
     index = out / INDEX

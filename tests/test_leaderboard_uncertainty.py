@@ -151,3 +151,27 @@ def test_compare_puts_two_runs_of_one_store_side_by_side_and_refuses_two_stores(
     assert "different stores" in result.output and "Traceback" not in result.output
     result = runner.invoke(app, ["compare", str(folders[1]), str(folders[2]), "--methods", "x"])
     assert result.exit_code == 2 and "not in both folders: x" in result.output
+
+
+def test_versus_icp_counts_the_categories_below_beyond_chance() -> None:
+    """icp is ppf plus 1 on every frame of the laptop, and ppf plus noise on the drawer: the
+    laptop's paired differences are exactly -1 (beyond chance), the drawer's hold 0."""
+    from leaderboards.versus import versus_markdown
+
+    per_frame = _per_frame(shift=1.0)
+    per_frame["method"] = per_frame["method"].map({"a": "ppf", "b": "icp"})
+    drawer_icp = (per_frame["category"] == "drawer") & (per_frame["method"] == "icp")
+    noise = np.random.default_rng(1).normal(0.0, 2.0, size=int(drawer_icp.sum()))
+    per_frame.loc[drawer_icp, "rot_err_deg"] = (
+        per_frame.loc[(per_frame["category"] == "drawer") & (per_frame["method"] == "ppf"),
+                      "rot_err_deg"].to_numpy() + noise
+    )  # fmt: skip
+    cells = per_frame.groupby(["method", "category", "part"], sort=False)
+    summary = cells[["rot_err_deg", "trans_err_m"]].mean().reset_index()
+    summary = summary.assign(dataset="pm_videos", privileged=False, lost_any_share=0.0)
+    text = versus_markdown(summary, per_frame=per_frame)
+    count = next(line for line in text.splitlines() if line.startswith("| ppf | "))
+    assert count.split(" | ")[4] == "1 of 2"  # in both, beyond chance: the laptop only
+    laptop = next(line for line in text.splitlines() if line.startswith("| ppf | laptop |"))
+    assert "-1.00 (-1.00, -1.00) | -1.00 (-1.00, -1.00) |" in laptop
+    assert "beyond chance" not in versus_markdown(summary)  # no per-frame rows: no intervals
