@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 from functools import lru_cache
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from ppf_tracker.checkpoint import (
     CHECKPOINT_DIR,
@@ -47,6 +47,9 @@ class PpfTracker:
         relocalise: search lost child parts along their joints against the depth image
             (``ppf_tracker/relocalise.py``; off in the full method).
         checkpoints: the folder of ``DATASET/CATEGORY.pt`` checkpoints; None: the committed one.
+        settings: ``TrackerConfig`` fields by dotted name (``{"refine.iterations": 3}``; see
+            :meth:`TrackerConfig.with_settings`), set after the dataset's own settings and
+            before the network's vote sigma (``evaluate --settings``: validation sweeps).
     """
 
     def __init__(
@@ -58,6 +61,7 @@ class PpfTracker:
         keyframe_reset: bool = False,
         checkpoints: str | None = None,
         relocalise: bool = False,
+        settings: dict[str, Any] | None = None,
     ) -> None:
         self.uses: frozenset[str] = frozenset(
             name
@@ -73,6 +77,8 @@ class PpfTracker:
             relocalise=dataclasses.replace(base.relocalise, enabled=relocalise),
         )
         self.checkpoints = str(checkpoints or CHECKPOINT_DIR)
+        self.settings = dict(settings or {})
+        self.config.with_settings(self.settings)  # a bad name or value fails here, at make
 
     @property
     def stage_frames(self) -> list[dict[str, float]]:
@@ -85,7 +91,11 @@ class PpfTracker:
         ckpt, validation_deg = _checkpoint(
             Path(self.checkpoints) / init.dataset / f"{init.category}.pt"
         )
-        config = self.config.for_dataset(init.dataset).for_network(validation_deg)
+        config = (
+            self.config.for_dataset(init.dataset)
+            .with_settings(self.settings)
+            .for_network(validation_deg)
+        )
         self._tracker = PPFTracker(ckpt, config)
         joints = [
             Joint(j.type, j.parent, j.child, j.axis_direction, j.axis_point) for j in init.joints

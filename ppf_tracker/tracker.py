@@ -30,8 +30,9 @@ Per frame:
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import open3d as o3d
@@ -241,6 +242,23 @@ class TrackerConfig:
             **changes.get("tracker", {}),
         )
 
+    def with_settings(self, settings: Mapping[str, Any]) -> TrackerConfig:
+        """A copy with fields set by dotted name: ``{"velocity": 0.7,
+        "refine.joint_motion_deg_per_s": 30.0}`` (a group's field as ``group.field``).
+
+        A value takes the field's kind: a number where the field holds a number (an int field
+        only a whole number), a list where it holds a tuple; ``None`` where the field may be
+        None (its default or its type says so).
+
+        Raises:
+            ValueError: an unknown name (the known ones listed), a whole group, or a value of
+                the wrong kind; one sentence.
+        """
+        out = self
+        for name, value in settings.items():
+            out = _set_field(out, name.split("."), value, name)
+        return out
+
     def for_network(self, validation_rotation_deg: float | None) -> TrackerConfig:
         """A copy whose vote sigma (``refine.vote_sigma_deg``) is the network's rotation error
         on its validation frames where that is smaller (with ``vote_sigma_from_validation``):
@@ -266,6 +284,43 @@ class TrackerConfig:
         if sliding and self.sliding_keyframes is not None:
             return dataclasses.replace(self.keyframes, mode=self.sliding_keyframes)
         return self.keyframes
+
+
+def _set_field(config: Any, path: list[str], value: Any, name: str) -> Any:
+    """``config`` (a frozen dataclass) with the field at ``path`` set to ``value``."""
+    fields = {f.name: f for f in dataclasses.fields(config)}
+    head = path[0]
+    if head not in fields:
+        known = ", ".join(sorted(fields))
+        raise ValueError(f"no PPF-Tracker setting {name!r}; {type(config).__name__} has {known}")
+    current = getattr(config, head)
+    if dataclasses.is_dataclass(current):
+        if len(path) == 1:
+            raise ValueError(f"{name!r} is a group of settings: set one of its fields ({name}.X)")
+        return dataclasses.replace(config, **{head: _set_field(current, path[1:], value, name)})
+    if len(path) > 1:
+        raise ValueError(f"{'.'.join(path[:1])!r} of {name!r} is a setting, not a group")
+    hint = str(fields[head].type)  # the annotation as written: "float | None", "int", ...
+    if value is None:
+        if "None" not in hint:
+            raise ValueError(f"{name} cannot be None")
+    elif hint == "bool":
+        if not isinstance(value, bool):
+            raise ValueError(f"{name} takes true or false, not {value!r}")
+    elif hint.startswith("int"):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{name} takes a whole number, not {value!r}")
+    elif "float" in hint:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{name} takes a number, not {value!r}")
+        value = float(value)
+    elif hint.startswith("tuple"):
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{name} takes a list, not {value!r}")
+        value = tuple(value)
+    elif not isinstance(value, str):
+        raise ValueError(f"{name} takes a name, not {value!r}")
+    return dataclasses.replace(config, **{head: value})
 
 
 DATASET_SETTINGS: dict[str, dict[str, dict]] = {

@@ -6,6 +6,8 @@ and exit status 2; nothing is written before the request has been checked.
 
 from __future__ import annotations
 
+import json
+import re
 import signal
 import sys
 import warnings
@@ -220,6 +222,29 @@ def generate_pm_videos(
     _run_generation(
         "pm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
+
+
+def _settings(text: str) -> dict:
+    """``NAME=VALUE,...`` as a dict (each value as JSON where it parses, else as text), checked
+    against PPF-Tracker's settings; a bad one is one sentence and exit 2."""
+    from ppf_tracker.tracker import TrackerConfig
+
+    chosen = {}
+    # split at the commas that start another NAME= (a list value holds commas of its own)
+    for item in filter(None, (i.strip() for i in re.split(r",(?=\s*[A-Za-z_][\w.]*=)", text))):
+        name, eq, raw = item.partition("=")
+        if not eq or not name.strip():
+            fail(f"--settings: {item!r} is not NAME=VALUE")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw.strip()
+        chosen[name.strip()] = value
+    try:
+        TrackerConfig().with_settings(chosen)
+    except ValueError as exc:
+        fail(f"--settings: {exc}")
+    return chosen
 
 
 def _names(text: str | None) -> tuple[str, ...]:
@@ -514,6 +539,14 @@ def evaluate(
             "'A method from another environment')."
         ),
     ] = None,
+    settings: Annotated[
+        str | None,
+        typer.Option(
+            help="PPF-Tracker settings for every PPF-Tracker row of the run, NAME=VALUE "
+            "comma-separated (TrackerConfig fields, a group's as group.field; values as JSON: "
+            "velocity=0.7,refine.joint_motion_deg_per_s=30)."
+        ),
+    ] = None,
 ) -> None:
     """Run trackers on a split's videos, each in a process of its own, and score them.
 
@@ -527,6 +560,13 @@ def evaluate(
         fail(f"--sandbox must be auto, on or off, not {sandbox!r}")
     try:
         options = option_for(names, "checkpoints", _absolute(checkpoints)) if checkpoints else {}
+        if settings is not None:
+            chosen = _settings(settings)
+            taking = option_for(names, "settings", chosen)
+            if not taking:
+                fail(f"--settings: none of {', '.join(names)} takes PPF-Tracker settings")
+            for method, option in taking.items():
+                options.setdefault(method, {}).update(option)
     except UnknownMethodError as exc:
         fail(str(exc))
     external = {}

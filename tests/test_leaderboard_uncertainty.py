@@ -175,3 +175,47 @@ def test_versus_icp_counts_the_categories_below_beyond_chance() -> None:
     laptop = next(line for line in text.splitlines() if line.startswith("| ppf | laptop |"))
     assert "-1.00 (-1.00, -1.00) | -1.00 (-1.00, -1.00) |" in laptop
     assert "beyond chance" not in versus_markdown(summary)  # no per-frame rows: no intervals
+
+
+def test_evaluate_settings_reach_ppf_tracker_and_compare_reads_the_change(
+    tiny_store, tmp_path
+) -> None:
+    """``evaluate --settings``: PPF-Tracker tracks the same videos with a setting changed (the
+    results folder records it), ``compare`` puts the two runs side by side; a bad setting, or a
+    run without a PPF-Tracker row, is one sentence and exit status 2 before anything runs."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ppfbench.cli import app
+
+    runner = CliRunner()
+    base = ["evaluate", "--data", str(tiny_store), "--methods", "ppf-tracker", "--workers", "1"]
+    out = {}
+    for name, extra in (
+        ("default", []),
+        ("changed", ["--settings", "velocity=0,refine.iterations=1"]),
+    ):
+        out[name] = tmp_path / name
+        result = runner.invoke(app, [*base, "--out", str(out[name]), *extra])
+        assert result.exit_code == 0, result.output
+    config = json.loads((out["changed"] / "config.json").read_text())
+    settings = config["method_options"]["ppf-tracker"]["settings"]
+    assert settings == {"velocity": 0, "refine.iterations": 1}
+    a = pd.read_parquet(out["default"] / "per_frame.parquet")
+    b = pd.read_parquet(out["changed"] / "per_frame.parquet")
+    assert not np.allclose(a["rot_err_deg"], b["rot_err_deg"])  # the setting was used
+    result = runner.invoke(app, ["compare", str(out["default"]), str(out["changed"])])
+    assert result.exit_code == 0 and "| ppf-tracker |" in result.output, result.output
+
+    for bad, said in (
+        ("refine.iteration=1", "no PPF-Tracker setting 'refine.iteration'"),
+        ("refine.iterations=1.5", "takes a whole number"),
+        ("velocity", "is not NAME=VALUE"),
+    ):
+        result = runner.invoke(app, [*base, "--out", str(tmp_path / "x"), "--settings", bad])
+        assert result.exit_code == 2 and said in result.output, result.output
+        assert "Traceback" not in result.output and not (tmp_path / "x").exists()
+    icp = ["evaluate", "--data", str(tiny_store), "--methods", "icp", "--out", str(tmp_path / "y")]
+    result = runner.invoke(app, [*icp, "--settings", "velocity=0"])
+    assert result.exit_code == 2 and "takes PPF-Tracker settings" in result.output

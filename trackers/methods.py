@@ -81,6 +81,7 @@ _PPF_OPTIONS = {
     "canonical": False,
     "keyframe_reset": False,
     "checkpoints": None,  # None: the committed checkpoints (ppf_tracker/checkpoints)
+    "settings": None,  # TrackerConfig fields by dotted name (evaluate --settings)
 }
 _CANONICAL = {**_PPF_OPTIONS, "canonical": True}
 
