@@ -5,12 +5,14 @@ new checkpoint, another revision of a method): per method present in both folder
 category-parts before and after and the difference with its 95% interval, the videos resampled
 in pairs (:mod:`leaderboards.uncertainty`), and the share of videos with a part lost. Both folders
 must have been made on one store (the same store attributes), so that a video id names the same
-video in both.
+video in both. Several pairs of folders (one pair per store: validation videos drawn with several
+seeds) are pooled: their videos are resampled together, each named by its pair.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 
 import pandas as pd
 
@@ -38,31 +40,56 @@ def _lost_share(rows: pd.DataFrame) -> float:
     return float(rows.groupby("video")["lost"].any().mean()) if len(rows) else float("nan")
 
 
-def compare_results(before: Results, after: Results, methods: tuple[str, ...] = ()) -> pd.DataFrame:
+def _pooled(folders: Sequence[Results]) -> pd.DataFrame:
+    """The folders' per-frame rows, each video named by its folder's place in the list (the
+    same id in two stores is two videos)."""
+    if len(folders) == 1:
+        return folders[0].per_frame
+    return pd.concat(
+        [f.per_frame.assign(video=f"{i}:" + f.per_frame["video"].astype(str)) for i, f in
+         enumerate(folders)],
+        ignore_index=True,
+    )  # fmt: skip
+
+
+def compare_results(
+    before: Results | Sequence[Results],
+    after: Results | Sequence[Results],
+    methods: tuple[str, ...] = (),
+) -> pd.DataFrame:
     """Each method's means in two results folders of one store, and their paired difference.
 
     Args:
-        before, after: the folders (``leaderboards.build.read_results``).
+        before, after: the folders (``leaderboards.build.read_results``), or as many of each,
+            the i-th before and the i-th after of one store; their videos are pooled.
         methods: the methods compared (default: every method with rows in both).
 
     Returns:
         One row per (dataset, method), columns :data:`COMPARE_COLUMNS`; ``videos`` counts the
-        videos with rows in both folders (only those are compared).
+        videos with rows in both (only those are compared).
 
     Raises:
-        CompareError: different stores, no per-frame rows, or no method to compare.
+        CompareError: unequal lists, a pair of different stores, no per-frame rows, or no
+            method to compare.
     """
-    if _store_key(before.run) != _store_key(after.run):
+    befores = [before] if isinstance(before, Results) else list(before)
+    afters = [after] if isinstance(after, Results) else list(after)
+    if len(befores) != len(afters) or not befores:
         raise CompareError(
-            f"{before.folder} and {after.folder} were made on different stores (their run.json "
-            "store attributes differ), so their videos are not the same videos."
+            f"{len(befores)} folder(s) before and {len(afters)} after: give one after for each "
+            "before, of the same store"
         )
-    if not len(before.per_frame) or not len(after.per_frame):
-        empty = before.folder if not len(before.per_frame) else after.folder
-        raise CompareError(f"{empty} has no per-frame rows (every video failed?).")
-    common = [
-        m for m in dict.fromkeys(before.per_frame["method"]) if m in set(after.per_frame["method"])
-    ]
+    for b, a in zip(befores, afters, strict=True):
+        if _store_key(b.run) != _store_key(a.run):
+            raise CompareError(
+                f"{b.folder} and {a.folder} were made on different stores (their run.json "
+                "store attributes differ), so their videos are not the same videos."
+            )
+        if not len(b.per_frame) or not len(a.per_frame):
+            empty = b.folder if not len(b.per_frame) else a.folder
+            raise CompareError(f"{empty} has no per-frame rows (every video failed?).")
+    was_frames, now_frames = _pooled(befores), _pooled(afters)
+    common = [m for m in dict.fromkeys(was_frames["method"]) if m in set(now_frames["method"])]
     wanted = list(methods) or common
     missing = [m for m in wanted if m not in common]
     if missing:
@@ -71,8 +98,8 @@ def compare_results(before: Results, after: Results, methods: tuple[str, ...] = 
         )
     rows = []
     for method in wanted:
-        a = before.per_frame[before.per_frame["method"] == method]
-        b = after.per_frame[after.per_frame["method"] == method]
+        a = was_frames[was_frames["method"] == method]
+        b = now_frames[now_frames["method"] == method]
         videos = sorted(set(a["video"]) & set(b["video"]))
         a, b = a[a["video"].isin(videos)], b[b["video"].isin(videos)]
         for dataset in dict.fromkeys(a["dataset"]):

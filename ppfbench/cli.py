@@ -798,9 +798,17 @@ def leaderboard(
 
 @app.command()
 def compare(
-    before: Annotated[str, typer.Argument(metavar="BEFORE", help="A results folder.")],
+    before: Annotated[
+        str,
+        typer.Argument(
+            metavar="BEFORE", help="A results folder, or several comma-separated (pooled)."
+        ),
+    ],
     after: Annotated[
-        str, typer.Argument(metavar="AFTER", help="A results folder of the same store.")
+        str,
+        typer.Argument(
+            metavar="AFTER", help="As many results folders, each of the same store as BEFORE's."
+        ),
     ],
     methods: Annotated[
         str | None, typer.Option(help="Comma-separated methods (default: those in both).")
@@ -811,7 +819,11 @@ def compare(
     from leaderboards.compare import CompareError, compare_markdown, compare_results
 
     try:
-        table = compare_results(read_results(before), read_results(after), _names(methods))
+        table = compare_results(
+            [read_results(f) for f in _names(before)],
+            [read_results(f) for f in _names(after)],
+            _names(methods),
+        )
     except (CompareError, ValueError, FileNotFoundError) as exc:
         fail(str(exc))
     typer.echo(compare_markdown(table, before, after), nl=False)

@@ -219,3 +219,26 @@ def test_evaluate_settings_reach_ppf_tracker_and_compare_reads_the_change(
     icp = ["evaluate", "--data", str(tiny_store), "--methods", "icp", "--out", str(tmp_path / "y")]
     result = runner.invoke(app, [*icp, "--settings", "velocity=0"])
     assert result.exit_code == 2 and "takes PPF-Tracker settings" in result.output
+
+
+def test_compare_pools_pairs_of_stores_and_keeps_their_videos_apart() -> None:
+    """Two stores whose videos share ids: pooled, the same id in two stores is two videos."""
+    from leaderboards.build import Results
+    from leaderboards.compare import CompareError, compare_results
+
+    def folder(method: str, seed: int, shift: float) -> Results:
+        rows = _per_frame(shift=shift)
+        rows = rows[rows["method"] == "b"].assign(method=method, lost=False)
+        run = {"store_attrs": {"dataset": "pm_videos", "seed": seed}}
+        return Results(folder=f"{method}-{seed}", summary=pd.DataFrame(), per_frame=rows, run=run)
+
+    before = [folder("ppf", 0, 0.0), folder("ppf", 1, 0.0)]
+    after = [folder("ppf", 0, 1.0), folder("ppf", 1, 1.0)]
+    table = compare_results(before, after).set_index("method")
+    assert table.loc["ppf", "videos"] == 2 * 10  # 10 videos per store, ids alike
+    assert table.loc["ppf", "rot_diff"] == pytest.approx(1.0)
+    assert table.loc["ppf", "rot_diff_low"] == pytest.approx(1.0)
+    with pytest.raises(CompareError, match="different stores"):
+        compare_results(before, after[::-1])
+    with pytest.raises(CompareError, match="one after for each"):
+        compare_results(before, after[:1])
