@@ -43,6 +43,11 @@ class RefineConfig:
     Attributes:
         iterations: Gauss-Newton iterations.
         geo_sigma_m: scale of the geometric term's mean residual, metres.
+        geo_sigma_spacing: where set, each part's scale is the larger of ``geo_sigma_m`` and
+            this many times the median spacing of its observed points (each point's distance to
+            its nearest other one): a model point's residual cannot fall much below the gaps of
+            a sparse observation, so a large part seen at 1-2 cm spacing is not held to 4 mm
+            (None: ``geo_sigma_m`` for every part).
         huber_m: Huber threshold of a point residual, metres.
         max_correspondence_m: model matches farther than this are dropped, metres.
         vote_sigma_deg, vote_sigma_m: how far the refinement may move from the vote.
@@ -79,6 +84,7 @@ class RefineConfig:
 
     iterations: int = 4
     geo_sigma_m: float = 0.004
+    geo_sigma_spacing: float | None = None
     huber_m: float = 0.01
     max_correspondence_m: float = 0.03
     vote_sigma_deg: float = 3.0
@@ -230,7 +236,20 @@ def refinement_energy(
     """The objective E above at the given (K, 4, 4) poses (for tests and diagnostics)."""
     models = [thin_model(m, cfg.model_points) for m in models]
     trees = [cKDTree(o) if len(o) else None for o in observed]
-    return _linearise(poses, votes, models, observed, trees, constraints, cfg)[0]
+    sigmas = geo_sigmas(observed, trees, cfg)
+    return _linearise(poses, votes, models, observed, trees, constraints, cfg, geo=sigmas)[0]
+
+
+def geo_sigmas(observed: list[np.ndarray], trees: list, cfg: RefineConfig) -> np.ndarray:
+    """(K,) each part's geometric scale, metres (``RefineConfig.geo_sigma_spacing``)."""
+    sigmas = np.full(len(observed), cfg.geo_sigma_m)
+    if cfg.geo_sigma_spacing is None:
+        return sigmas
+    for k, (points, tree) in enumerate(zip(observed, trees, strict=True)):
+        if tree is not None and len(points) >= 2:
+            spacing = float(np.median(sample_spacing(points, tree)))
+            sigmas[k] = max(cfg.geo_sigma_m, cfg.geo_sigma_spacing * spacing)
+    return sigmas
 
 
 def sigma_weights(sigma_deg: float, sigma_m: float) -> np.ndarray:
@@ -284,6 +303,7 @@ def refine_poses(
         motion_weights,
         joint_reference,
         joint_motion_weight,
+        geo_sigmas(observed, trees, cfg),
     )
     energy, h, g = _linearise(poses, *fixed)
     lam = 0.0
@@ -317,6 +337,7 @@ def _linearise(
     motion_weights: np.ndarray | None = None,
     joint_reference: np.ndarray | None = None,
     joint_motion_weight: float = 0.0,
+    geo: np.ndarray | None = None,
 ) -> tuple[float, np.ndarray, np.ndarray]:
     """The objective at ``poses`` (Huber and Cauchy weighted, as iteratively reweighted least
     squares sees it) and its Gauss-Newton normal equations ``(h, g)``."""
@@ -339,9 +360,10 @@ def _linearise(
         if len(r):
             n = np.linalg.norm(r, axis=1)
             rho = np.where(n < cfg.huber_m, n**2, 2 * cfg.huber_m * n - cfg.huber_m**2)
-            energy += rho.mean() / cfg.geo_sigma_m**2
+            sigma = cfg.geo_sigma_m if geo is None else geo[k]
+            energy += rho.mean() / sigma**2
             w = np.minimum(1.0, cfg.huber_m / np.maximum(n, 1e-12))
-            w = w / (len(r) * cfg.geo_sigma_m**2)
+            w = w / (len(r) * sigma**2)
             h_k, g_k = point_normal_equations(y, poses[k, :3, 3], w, r)
             h[s, s] += h_k
             g[s] += g_k

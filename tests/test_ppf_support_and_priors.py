@@ -137,7 +137,9 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     assert ablation.for_dataset("reart_videos").keyframes.distance == "surface"
     assert robot.keyframes.min_interval_s == 0.0
     assert ablation.for_dataset("reart_videos").keyframes.min_interval_s == pytest.approx(1 / 3)
-    assert ablation.for_dataset("pm_videos") == ablation
+    pm = ablation.for_dataset("pm_videos")
+    assert pm.refine.geo_sigma_spacing == 1.0 and pm.keyframes == ablation.keyframes
+    assert ablation.for_dataset("reart_videos").refine.geo_sigma_spacing is None
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s == 30.0
     assert ablation.for_dataset("reart_videos").refine.kin_sigma_m == 0.004
     assert robot.refine.kin_sigma_m == 0.004 and ablation.refine.kin_sigma_m == 0.01
@@ -223,3 +225,19 @@ def test_the_joint_motion_prior_s_gradient_is_its_energy_s() -> None:
     # E = w |r|^2, so dE/d(delta) = 2 w J^T r = 2 g (first order in r: 0.3 rad here)
     assert np.allclose(numeric, 2 * g, atol=0.05 * np.abs(numeric).max())
     assert np.allclose(numeric[[3, 4, 5, 9, 10, 11]], 0.0, atol=1e-4)  # no translation in it
+
+
+def test_the_geometric_scale_follows_a_sparse_observation_and_keeps_its_floor() -> None:
+    """``geo_sigma_spacing``: a part seen at 2 cm spacing gets a 2 cm scale, one seen at 1 mm
+    keeps ``geo_sigma_m``; off, every part has ``geo_sigma_m``; a part without points too."""
+    from scipy.spatial import cKDTree
+
+    from ppf_tracker.refine import RefineConfig, geo_sigmas
+
+    grid = np.stack(np.meshgrid(np.arange(10), np.arange(10), [0.0]), -1).reshape(-1, 3)
+    observed = [0.02 * grid, 0.001 * grid, np.zeros((0, 3))]
+    trees = [cKDTree(o) if len(o) else None for o in observed]
+    on = RefineConfig(geo_sigma_spacing=1.0)
+    assert geo_sigmas(observed, trees, on) == pytest.approx([0.02, on.geo_sigma_m, on.geo_sigma_m])
+    off = RefineConfig()
+    assert geo_sigmas(observed, trees, off) == pytest.approx([off.geo_sigma_m] * 3)
