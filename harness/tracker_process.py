@@ -110,6 +110,42 @@ neither unmount a cover nor make a folder writable. A cover that cannot be mount
 worker from starting (exit status 97, the reason on stderr): never a run that shows the store."""
 
 
+SCRATCH_PREFIX = "ppfbench-tracker-"
+"""A tracker process's scratch folder is ``SCRATCH_PREFIX<pid>-<random>`` in the temporary
+folder, ``pid`` the process that made it (the harness's worker)."""
+
+
+def remove_stale_scratch(folder: str | None = None) -> list[str]:
+    """Remove the scratch folders whose maker is gone; returns them.
+
+    A worker that ends normally removes its tracker processes' scratch folders (:meth:`close`,
+    :func:`close_idle`), but one that is killed cannot: a killed run, or a Ray worker, which
+    ``ray.shutdown`` ends without its exit handlers. So each new tracker process first removes
+    the folders left by makers that no longer run (a live process's folders stay; a folder not
+    named with a maker is not touched).
+    """
+    folder = folder or tempfile.gettempdir()
+    removed = []
+    for path in Path(folder).glob(f"{SCRATCH_PREFIX}*-*"):
+        pid = path.name[len(SCRATCH_PREFIX) :].split("-", 1)[0]
+        if not pid.isdigit() or not path.is_dir() or _alive(int(pid)):
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(str(path))
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (one of another user counts as alive)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class TrackerProcess:
     """A process that hosts one tracker at a time; :meth:`make` starts a fresh one in it.
 
@@ -125,7 +161,8 @@ class TrackerProcess:
     ) -> None:
         self.method: str | None = None
         self.uses: frozenset[str] = frozenset()
-        self._scratch = tempfile.mkdtemp(prefix="ppfbench-tracker-")
+        remove_stale_scratch()
+        self._scratch = tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-")
         kept = KEPT_ENVIRONMENT if python is None else _NOT_FOR_ANOTHER_ENVIRONMENT
         env = {k: os.environ[k] for k in kept if k in os.environ}
         python = python or sys.executable

@@ -404,3 +404,21 @@ def test_our_rows_of_one_adapter_share_a_process_never_after_a_privileged_input(
         pd.concat(alone).sort_values(order).reset_index(drop=True),
         check_exact=True,
     )
+
+
+def test_a_new_tracker_process_removes_the_scratch_folders_of_gone_makers(tmp_path) -> None:
+    """A killed worker's scratch folders (its pid no longer runs) are removed; a live
+    process's, and folders not named with a maker, stay."""
+    import subprocess as sp
+
+    from harness.tracker_process import SCRATCH_PREFIX, remove_stale_scratch
+
+    gone = sp.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # its pid is free now (reuse within the test is not expected)
+    stale = tmp_path / f"{SCRATCH_PREFIX}{gone.pid}-abc"
+    live = tmp_path / f"{SCRATCH_PREFIX}{os.getpid()}-def"
+    other = tmp_path / f"{SCRATCH_PREFIX}nopid"
+    for d in (stale, live, other):
+        d.mkdir()
+    assert remove_stale_scratch(str(tmp_path)) == [str(stale)]
+    assert not stale.exists() and live.exists() and other.exists()
