@@ -30,6 +30,8 @@ Per frame:
 from __future__ import annotations
 
 import dataclasses
+import types
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -300,26 +302,33 @@ def _set_field(config: Any, path: list[str], value: Any, name: str) -> Any:
         return dataclasses.replace(config, **{head: _set_field(current, path[1:], value, name)})
     if len(path) > 1:
         raise ValueError(f"{'.'.join(path[:1])!r} of {name!r} is a setting, not a group")
-    hint = str(fields[head].type)  # the annotation as written: "float | None", "int", ...
+    kind = typing.get_type_hints(type(config))[head]  # the annotation, resolved
+    union = typing.get_origin(kind) in (typing.Union, types.UnionType)
+    kinds = typing.get_args(kind) if union else (kind,)
     if value is None:
-        if "None" not in hint:
+        if type(None) not in kinds:
             raise ValueError(f"{name} cannot be None")
-    elif hint == "bool":
+        return dataclasses.replace(config, **{head: None})
+    (kind,) = [k for k in kinds if k is not type(None)]
+    if typing.get_origin(kind) is Literal:
+        if value not in typing.get_args(kind):
+            raise ValueError(f"{name} takes one of {typing.get_args(kind)}, not {value!r}")
+    elif kind is bool:
         if not isinstance(value, bool):
             raise ValueError(f"{name} takes true or false, not {value!r}")
-    elif hint.startswith("int"):
+    elif kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ValueError(f"{name} takes a whole number, not {value!r}")
-    elif "float" in hint:
+    elif kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"{name} takes a number, not {value!r}")
         value = float(value)
-    elif hint.startswith("tuple"):
+    elif typing.get_origin(kind) is tuple:
         if not isinstance(value, (list, tuple)):
             raise ValueError(f"{name} takes a list, not {value!r}")
         value = tuple(value)
-    elif not isinstance(value, str):
-        raise ValueError(f"{name} takes a name, not {value!r}")
+    elif not isinstance(value, kind):
+        raise ValueError(f"{name} takes a {kind.__name__}, not {value!r}")
     return dataclasses.replace(config, **{head: value})
 
 

@@ -241,3 +241,31 @@ def test_the_geometric_scale_follows_a_sparse_observation_and_keeps_its_floor() 
     assert geo_sigmas(observed, trees, on) == pytest.approx([0.02, on.geo_sigma_m, on.geo_sigma_m])
     off = RefineConfig()
     assert geo_sigmas(observed, trees, off) == pytest.approx([off.geo_sigma_m] * 3)
+
+
+def test_settings_by_dotted_name_take_every_field_and_refuse_the_wrong_kind() -> None:
+    """``TrackerConfig.with_settings``: every field set to its own value (a tuple as a list,
+    as JSON gives it) leaves the config as it was; a choice outside a Literal is refused."""
+    import dataclasses
+
+    from ppf_tracker.tracker import TrackerConfig
+
+    base = TrackerConfig()
+
+    def names(cfg, prefix=""):
+        for f in dataclasses.fields(cfg):
+            value = getattr(cfg, f.name)
+            if dataclasses.is_dataclass(value):
+                yield from names(value, f"{prefix}{f.name}.")
+            else:
+                yield f"{prefix}{f.name}", list(value) if isinstance(value, tuple) else value
+
+    every = dict(names(base))
+    assert "refine.joint_motion_reference" in every and "keyframes.mode" in every
+    assert base.with_settings(every) == base
+    changed = base.with_settings({"refine.iterations": 2, "sliding_keyframes": None})
+    assert changed.refine.iterations == 2 and changed.sliding_keyframes is None
+    with pytest.raises(ValueError, match="level_root takes one of"):
+        base.with_settings({"level_root": "sometimes"})
+    with pytest.raises(ValueError, match="takes a whole number"):
+        base.with_settings({"refine.iterations": 2.5})
