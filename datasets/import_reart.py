@@ -186,7 +186,7 @@ def import_reart(
         "dataset": DATASET,
         "config": {
             "importer": "reart",
-            "root": str(root.resolve()),
+            "root": str(root),  # as given: the store holds no path this machine made
             "n_points": n_points,
             "seed": seed,
             "test_fraction": test_fraction,

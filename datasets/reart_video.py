@@ -84,7 +84,7 @@ def build_video(seq: Sequence, n_points: int, seed: int, split: str, video_id: s
             "source": {
                 "format": "reart",
                 "sequence": seq.name,
-                "urdf_metas": str(seq.urdf_path.resolve()),
+                "urdf_metas": seq.urdf_path.relative_to(seq.directory.parent).as_posix(),
                 "urdf_id": seq.urdf_id if isinstance(seq.urdf_id, int | str) else None,
             },
             "part_frames": PART_FRAMES,

@@ -186,6 +186,19 @@ def object_of(job: VideoJob, cfg: GeneratorConfig) -> tuple[ArticulatedObject, S
     return _load_object(job.object_dir, job.category)
 
 
+def recorded_object(job: VideoJob, cfg: GeneratorConfig) -> str:
+    """Where the video's object came from, as the store records it, with no path of the
+    machine that made it: relative to the store (the objects it generated), the configuration's
+    ``urdf`` as it was given (``mani_skill:assets/robots/panda/panda_v2.urdf``), or the model's
+    directory name under the configuration's ``partnet_root``."""
+    if cfg.urdf is not None:
+        return cfg.urdf
+    inside = job.store.rstrip("/") + "/"
+    if job.object_dir.startswith(inside):
+        return job.object_dir.removeprefix(inside)
+    return Path(job.object_dir).name
+
+
 def run_video_job(job: VideoJob) -> str:
     """Make and write one video; returns its id. Deterministic in the job."""
     cfg = from_dict(GeneratorConfig, json.loads(job.config_json))
@@ -319,7 +332,7 @@ def draw_video(
             "distractors": scene.distractors,
             "sensor_noise": scene.noise is not None,
             "crop_margin_px": scene.crop_margin_px,
-            "object_dir": job.object_dir.removeprefix(job.store.rstrip("/") + "/"),
+            "object_dir": recorded_object(job, cfg),
         },
     )
     obs = {

@@ -188,6 +188,7 @@ def test_a_real_partnet_directory_goes_through_the_same_pipeline(tmp_path):
     info = store.videos()[0]
     assert info.parts == ("body", "door", "drawer")
     assert not (tmp_path / "pm.zarr" / "objects").exists()  # real models are read in place
+    assert {v.extra["object_dir"] for v in store.videos()} == {"9001", "9002"}  # under the root
     labels = store.ground_truth(info.video_id)["part_labels"][:]
     assert set(np.unique(labels)) <= {0, 1, 2}
 

@@ -96,6 +96,8 @@ def test_robotarm_store_one_robot_in_both_splits_with_different_videos(tmp_path)
     assert not np.allclose(q_train, q_test)
     cams = store.ground_truth(test[0].video_id)["camera_poses"][:]
     assert np.ptp(cams[:, :3, 3], axis=0).max() < 0.01  # a tripod, not an orbit
+    # the robot is recorded as the configuration names it, not by this machine's path to it
+    assert {v.extra["object_dir"] for v in store.videos()} == {cfg.urdf}
 
 
 def test_bad_requests_for_the_new_datasets(tmp_path):

@@ -193,6 +193,7 @@ def test_import_recovers_poses_extents_and_joint_states(reart_root, tmp_path):
     assert summary["skipped"] == ["meshes"] and summary["frames"] == 8
     store = open_store(out)
     assert store.attrs["dataset"] == "reart_real" and store.attrs["complete"]
+    assert store.attrs["config"]["root"] == str(reart_root)  # as given, not resolved
     split = store.attrs["splits"]["box"]
     assert sorted(split["train"] + split["test"]) == ["seq_a", "seq_b"] and len(split["test"]) == 1
 
@@ -248,6 +249,9 @@ def test_import_recovers_poses_extents_and_joint_states(reart_root, tmp_path):
         want = [[0.2, 0.1, 0.0], [0.2, 0.08 * math.cos(a0), 0.08 * math.sin(a0)]]
         assert np.allclose(extents[0], want, atol=0.01)
 
+        # the joints' file, named relative to the input directory (seq_b has its own)
+        own = {"seq_a": "urdf_metas.json", "seq_b": "seq_b/urdf_metas.json"}[seq]
+        assert attrs["source"]["urdf_metas"] == own
         if seq == "seq_a":
             assert np.allclose(obs["timestamps"][:], np.arange(4) / 30.0)
             assert np.allclose(gt["camera_poses"][:], np.eye(4))
