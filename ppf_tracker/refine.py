@@ -47,7 +47,8 @@ class RefineConfig:
             this many times the median spacing of its observed points (each point's distance to
             its nearest other one): a model point's residual cannot fall much below the gaps of
             a sparse observation, so a large part seen at 1-2 cm spacing is not held to 4 mm
-            (None: ``geo_sigma_m`` for every part).
+            (None: ``geo_sigma_m`` for every part). 1.0 on every dataset, chosen on validation
+            videos (``ppf_tracker.tracker.DATASET_SETTINGS``' notes, docs/PPF_TRACKER.md).
         huber_m: Huber threshold of a point residual, metres.
         max_correspondence_m: model matches farther than this are dropped, metres.
         vote_sigma_deg, vote_sigma_m: how far the refinement may move from the vote.
@@ -84,7 +85,7 @@ class RefineConfig:
 
     iterations: int = 4
     geo_sigma_m: float = 0.004
-    geo_sigma_spacing: float | None = None
+    geo_sigma_spacing: float | None = 1.0
     huber_m: float = 0.01
     max_correspondence_m: float = 0.03
     vote_sigma_deg: float = 3.0

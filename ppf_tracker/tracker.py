@@ -376,18 +376,21 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   cutter validation videos (stores of seeds 0-2, stride 1) from 3.94 to 4.10 degrees and
     #   1.79 to 2.07 cm, every part worse, none lost either way, where PM-Videos' drawers
     #   gained (docs/PPF_TRACKER.md).
-    # - PM-Videos: each part's geometric scale at least its observed points' median spacing
-    #   (``RefineConfig.geo_sigma_spacing`` 1.0; 2026-12-25). On the 60 PM validation videos
-    #   (stores of seeds 0-2, train ids 0048,0049; paired over videos, 95% intervals) the mean
-    #   over categories went from 3.43 to 3.22 degrees at stride 1 (-0.21, -0.37 to -0.06; a
-    #   part lost in 4 -> 2 videos) and 3.68 -> 3.27 at stride 4 (-0.41, -0.53 to -0.29; 8 -> 3
-    #   lost), drawers and dishwashers gaining most, eyeglasses and scissors (0.7-0.9 mm
-    #   spacing, under the 4 mm floor) unchanged; on the 40 wide drawer validation videos 3.17
-    #   -> 3.01 (stride 1, translation 3.19 -> 2.90 cm) and 4.08 -> 3.09 (stride 4). 0.5 gave
-    #   3.19 and a uniform 6 mm 3.41 at stride 1 (eyeglasses 6.30 -> 7.27). docs/PPF_TRACKER.md.
-    "pm_videos": {
-        "refine": {"geo_sigma_spacing": 1.0},
-    },
+    # - Every dataset (``RefineConfig``'s default, so not listed below): each part's geometric
+    #   scale at least its observed points' median spacing (``RefineConfig.geo_sigma_spacing``
+    #   1.0; 2026-12-25, first for PM-Videos). On the 60 PM validation videos (stores of seeds
+    #   0-2, train ids 0048,0049; paired over videos, 95% intervals) the mean over categories
+    #   went from 3.43 to 3.22 degrees at stride 1 (-0.21, -0.37 to -0.06; a part lost in 4 ->
+    #   2 videos) and 3.68 -> 3.27 at stride 4 (-0.41, -0.53 to -0.29; 8 -> 3 lost), drawers
+    #   and dishwashers gaining most, eyeglasses and scissors (0.7-0.9 mm spacing, under the
+    #   4 mm floor) unchanged; on the 40 wide drawer validation videos 3.17 -> 3.01 (stride 1,
+    #   translation 3.19 -> 2.90 cm) and 4.08 -> 3.09 (stride 4). 0.5 gave 3.19 and a uniform
+    #   6 mm 3.41 at stride 1 (eyeglasses 6.30 -> 7.27). Then on ReArt-Videos' 60 validation
+    #   videos: 4.04 -> 4.00 degrees at stride 1 (-0.04, -0.10 to +0.01) and 4.92 -> 4.77 at
+    #   stride 4 (-0.16, -0.33 to -0.02; box -0.42), a part lost in 2 and 5 videos either way;
+    #   on the robot's 20: 7.32 -> 7.41 at stride 1 (+0.09, -0.57 to +0.73; a link lost in 9
+    #   -> 6 videos) and 10.62 -> 9.92 at stride 4 (-0.70, -3.40 to +1.85; 14 -> 13), links
+    #   1-5 gaining, ``panda_link6`` (and at stride 1 the hand) losing. docs/PPF_TRACKER.md.
     "reart_videos": {
         "tracker": {
             "velocity": 0.0,

@@ -113,8 +113,10 @@ def test_refinement_lowers_the_energy_and_pulls_joint_points_together() -> None:
     part_models = [PartModel.from_points(m) for m in models]
     votes = _perturbed(truth, rng)
     # nearest-neighbour correspondences converge slowly: the tracker starts the refinement from
-    # an ICP alignment; from the raw votes it takes more iterations than the default
-    cfg = RefineConfig(iterations=30)
+    # an ICP alignment; from the raw votes it takes more iterations than the default. The
+    # plates' 400 points lie about 1 cm apart, so the scale from the spacing would weigh their
+    # 1 mm noise as 1 cm; the fixed 4 mm scale tests what the geometry alone can pin down.
+    cfg = RefineConfig(iterations=30, geo_sigma_spacing=None)
     refined = refine_poses(votes, part_models, observed, constraints, cfg)
     e0 = refinement_energy(votes, votes, part_models, observed, constraints, cfg)
     e1 = refinement_energy(refined, votes, part_models, observed, constraints, cfg)

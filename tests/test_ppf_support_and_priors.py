@@ -138,8 +138,7 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     assert robot.keyframes.min_interval_s == 0.0
     assert ablation.for_dataset("reart_videos").keyframes.min_interval_s == pytest.approx(1 / 3)
     pm = ablation.for_dataset("pm_videos")
-    assert pm.refine.geo_sigma_spacing == 1.0 and pm.keyframes == ablation.keyframes
-    assert ablation.for_dataset("reart_videos").refine.geo_sigma_spacing is None
+    assert pm.keyframes == ablation.keyframes
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s == 30.0
     assert ablation.for_dataset("reart_videos").refine.kin_sigma_m == 0.004
     assert robot.refine.kin_sigma_m == 0.004 and ablation.refine.kin_sigma_m == 0.01
@@ -239,7 +238,7 @@ def test_the_geometric_scale_follows_a_sparse_observation_and_keeps_its_floor() 
     trees = [cKDTree(o) if len(o) else None for o in observed]
     on = RefineConfig(geo_sigma_spacing=1.0)
     assert geo_sigmas(observed, trees, on) == pytest.approx([0.02, on.geo_sigma_m, on.geo_sigma_m])
-    off = RefineConfig()
+    off = RefineConfig(geo_sigma_spacing=None)
     assert geo_sigmas(observed, trees, off) == pytest.approx([off.geo_sigma_m] * 3)
 
 
