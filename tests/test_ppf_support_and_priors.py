@@ -139,6 +139,8 @@ def test_dataset_settings_apply_on_top_of_a_variant() -> None:
     assert ablation.for_dataset("reart_videos").keyframes.min_interval_s == pytest.approx(1 / 3)
     pm = ablation.for_dataset("pm_videos")
     assert pm.keyframes == ablation.keyframes
+    for dataset in ("pm_videos", "reart_videos", "robotarm_videos"):  # the default, everywhere
+        assert ablation.for_dataset(dataset).refine.geo_sigma_spacing == 1.0
     assert ablation.for_dataset("reart_videos").refine.root_motion_deg_per_s == 30.0
     assert ablation.for_dataset("reart_videos").refine.kin_sigma_m == 0.004
     assert robot.refine.kin_sigma_m == 0.004 and ablation.refine.kin_sigma_m == 0.01
