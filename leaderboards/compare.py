@@ -21,11 +21,12 @@ from leaderboards.formatting import format_difference, format_number
 from leaderboards.uncertainty import DRAWS, mean_intervals
 
 COMPARE_COLUMNS = [
-    "dataset", "method", "videos", "rot_before", "rot_after", "rot_diff", "rot_diff_low",
-    "rot_diff_high", "trans_before", "trans_after", "trans_diff", "trans_diff_low",
+    "dataset", "category", "method", "videos", "rot_before", "rot_after", "rot_diff",
+    "rot_diff_low", "rot_diff_high", "trans_before", "trans_after", "trans_diff", "trans_diff_low",
     "trans_diff_high", "lost_before", "lost_after",
 ]  # fmt: skip
-"""Rotation in degrees, translation in centimetres, lost as the share of videos."""
+"""Rotation in degrees, translation in centimetres, lost as the share of videos; ``category``
+is ``all`` unless the rows are per category."""
 
 
 class CompareError(ValueError):
@@ -52,10 +53,21 @@ def _pooled(folders: Sequence[Results]) -> pd.DataFrame:
     )  # fmt: skip
 
 
+def _groups(a: pd.DataFrame, b: pd.DataFrame, by_category: bool):
+    """(dataset, category, before rows, after rows): each dataset's (category ``all``), then,
+    with ``by_category``, each of its categories in name order."""
+    for dataset in dict.fromkeys(a["dataset"]):
+        da, db = a[a["dataset"] == dataset], b[b["dataset"] == dataset]
+        yield dataset, "all", da, db
+        for category in sorted(set(da["category"])) if by_category else ():
+            yield dataset, category, da[da["category"] == category], db[db["category"] == category]
+
+
 def compare_results(
     before: Results | Sequence[Results],
     after: Results | Sequence[Results],
     methods: tuple[str, ...] = (),
+    by_category: bool = False,
 ) -> pd.DataFrame:
     """Each method's means in two results folders of one store, and their paired difference.
 
@@ -63,10 +75,13 @@ def compare_results(
         before, after: the folders (``leaderboards.build.read_results``), or as many of each,
             the i-th before and the i-th after of one store; their videos are pooled.
         methods: the methods compared (default: every method with rows in both).
+        by_category: a row per category too (each category's videos resampled alone), after
+            its dataset's.
 
     Returns:
-        One row per (dataset, method), columns :data:`COMPARE_COLUMNS`; ``videos`` counts the
-        videos with rows in both (only those are compared).
+        One row per (dataset, method), and with ``by_category`` per (dataset, category,
+        method) after it, columns :data:`COMPARE_COLUMNS`; ``videos`` counts the videos with
+        rows in both (only those are compared).
 
     Raises:
         CompareError: unequal lists, a pair of different stores, no per-frame rows, or no
@@ -102,14 +117,14 @@ def compare_results(
         b = now_frames[now_frames["method"] == method]
         videos = sorted(set(a["video"]) & set(b["video"]))
         a, b = a[a["video"].isin(videos)], b[b["video"].isin(videos)]
-        for dataset in dict.fromkeys(a["dataset"]):
-            da, db = a[a["dataset"] == dataset], b[b["dataset"] == dataset]
+        for dataset, category, da, db in _groups(a, b, by_category):
             both = pd.concat([da.assign(method="before"), db.assign(method="after")])
             res = mean_intervals(both, reference="before").set_index("method")
             was, out = res.loc["before"], res.loc["after"]
             rows.append(
                 {
                     "dataset": dataset,
+                    "category": category,
                     "method": method,
                     "videos": int(da["video"].nunique()),
                     "rot_before": was["rot_err_deg"],
@@ -130,7 +145,9 @@ def compare_results(
 
 
 def compare_markdown(table: pd.DataFrame, before: str, after: str) -> str:
-    """:func:`compare_results` as a Markdown table, with what its columns mean."""
+    """:func:`compare_results` as a Markdown table, with what its columns mean (a category
+    column where the rows are per category)."""
+    per_category = bool((table["category"] != "all").any())
     lines = [
         f"before: {before}",
         f"after: {after}",
@@ -140,13 +157,14 @@ def compare_markdown(table: pd.DataFrame, before: str, after: str) -> str:
         "holds 0: these videos cannot tell the two apart); lost: the share of videos with a "
         "part lost.",
         "",
-        "| dataset | method | videos | rotation (deg) | Δ rotation | translation (cm) "
-        "| Δ translation | lost |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| dataset |" + (" category |" if per_category else "") + " method | videos "
+        "| rotation (deg) | Δ rotation | translation (cm) | Δ translation | lost |",
+        "|---|" + ("---|" if per_category else "") + "---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in table.itertuples():
+        where = f"{r.dataset} | {r.category}" if per_category else r.dataset
         lines.append(
-            f"| {r.dataset} | {r.method} | {r.videos} | "
+            f"| {where} | {r.method} | {r.videos} | "
             f"{format_number(r.rot_before, 2)} -> {format_number(r.rot_after, 2)} | "
             f"{format_difference(r.rot_diff, r.rot_diff_low, r.rot_diff_high, 2)} | "
             f"{format_number(r.trans_before, 2)} -> {format_number(r.trans_after, 2)} | "

@@ -813,6 +813,9 @@ def compare(
     methods: Annotated[
         str | None, typer.Option(help="Comma-separated methods (default: those in both).")
     ] = None,
+    by_category: Annotated[
+        bool, typer.Option("--by-category", help="A row per category as well as per dataset.")
+    ] = False,
 ) -> None:
     """Each method's means before and after, and their difference with a paired interval."""
     from leaderboards.build import read_results
@@ -823,6 +826,7 @@ def compare(
             [read_results(f) for f in _names(before)],
             [read_results(f) for f in _names(after)],
             _names(methods),
+            by_category,
         )
     except (CompareError, ValueError, FileNotFoundError) as exc:
         fail(str(exc))

@@ -242,3 +242,36 @@ def test_compare_pools_pairs_of_stores_and_keeps_their_videos_apart() -> None:
         compare_results(before, after[::-1])
     with pytest.raises(CompareError, match="one after for each"):
         compare_results(before, after[:1])
+
+
+def test_compare_by_category_gives_each_category_its_own_paired_difference() -> None:
+    """``--by-category``: the dataset's row as without it, then one row per category, each
+    with its own videos; only the drawer changed, by 1 degree on every frame."""
+    from leaderboards.build import Results
+    from leaderboards.compare import compare_markdown, compare_results
+
+    rows = _per_frame(shift=1.0)
+    was = rows[rows["method"] == "a"].assign(method="ppf", lost=False).reset_index(drop=True)
+    now = rows[rows["method"] == "b"].assign(method="ppf", lost=False).reset_index(drop=True)
+    laptop = now["category"] == "laptop"
+    now.loc[laptop, ["rot_err_deg", "trans_err_m"]] = was.loc[
+        laptop, ["rot_err_deg", "trans_err_m"]
+    ].values
+    run = {"store_attrs": {"dataset": "pm_videos", "seed": 0}}
+    before = Results(folder="before", summary=pd.DataFrame(), per_frame=was, run=run)
+    after = Results(folder="after", summary=pd.DataFrame(), per_frame=now, run=run)
+
+    plain = compare_results(before, after)
+    table = compare_results(before, after, by_category=True).set_index("category")
+    assert list(table.index) == ["all", "drawer", "laptop"]
+    pd.testing.assert_series_equal(
+        table.loc["all"].drop("videos"), plain.set_index("category").loc["all"].drop("videos")
+    )
+    assert table.loc["all", "rot_diff"] == pytest.approx(1.0 / 3)  # 1 of 3 category-parts moved
+    assert table.loc["drawer", "rot_diff"] == pytest.approx(1.0)
+    assert table.loc["drawer", "rot_diff_low"] == pytest.approx(1.0)
+    assert table.loc["laptop", "rot_diff"] == pytest.approx(0.0)
+    assert (table.loc["drawer", "videos"], table.loc["laptop", "videos"]) == (4, 6)
+    text = compare_markdown(table.reset_index(), "before", "after")
+    assert "| dataset | category | method |" in text and "| pm_videos | drawer | ppf |" in text
+    assert "| category |" not in compare_markdown(plain, "before", "after")
