@@ -135,6 +135,10 @@ class TrackerConfig:
             added, up to ``fused_points`` in all; the model's old points stay where they are).
         fuse_spacing, fused_points: see ``model_update``.
         segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
+        segment_outliers: a point may be no part's (``segmentation.assign_points``): a crop
+            grown around the object's mask holds support and clutter (a fifth of a robot
+            frame's points, up to two fifths of a small ReArt object's), which otherwise go
+            to some part, its votes, its refinement and its model.
         box_prior_sliding: in the point assignment a prismatic child part (a drawer) is as near
             to a point as the nearer of its posed model and its posed box (the tracked
             extents). Its model holds only the surface seen at its keyframes (a closed
@@ -215,6 +219,7 @@ class TrackerConfig:
     fused_points: int = 4000
     segment_sigma_m: float = 0.01
     segment_max_m: float = 0.05
+    segment_outliers: bool = False
     box_prior_sliding: bool = True
     sliding_keyframes: Literal["none", "fixed", "dynamic"] | None = "none"
     extent_momentum: float = 0.9
@@ -391,8 +396,19 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   on the robot's 20: 7.32 -> 7.41 at stride 1 (+0.09, -0.57 to +0.73; a link lost in 9
     #   -> 6 videos) and 10.62 -> 9.92 at stride 4 (-0.70, -3.40 to +1.85; 14 -> 13), links
     #   1-5 gaining, ``panda_link6`` (and at stride 1 the hand) losing. docs/PPF_TRACKER.md.
+    # - ReArt-Videos: a point may be no part's (``segment_outliers``; 2026-12-25). Its crops
+    #   are the mask grown by 6 pixels, so 18-40% of a small object's points are support or
+    #   clutter, each of which went to some part. On the 60 validation videos 4.00 -> 3.76
+    #   degrees at stride 1 (-0.24, -0.46 to -0.05; a part lost in 2 -> 1 videos) and 4.77 ->
+    #   4.28 at stride 4 (-0.49, -0.93 to -0.14; 5 -> 2; the box 6.31 -> 3.85, lost 3 -> 0).
+    #   PM-Videos' crops hold no clutter: unchanged but for its drawers at stride 4, lost in 0
+    #   -> 2 of 12 (a fast drawer's points past its model, which the mask head is unsure of,
+    #   went to no part). The robot (a 4-pixel margin, 10-20% clutter after the floor is
+    #   dropped) tied: 7.41 -> 7.75 at stride 1 (+0.34, -1.10 to +2.25; lost 6 -> 5) and 9.92 ->
+    #   10.33 at stride 4 (+0.42, -1.35 to +2.45; 13 either way). Both keep it off.
     "reart_videos": {
         "tracker": {
+            "segment_outliers": True,
             "velocity": 0.0,
             "reanchor_frames": 10,
             "correspondence_m_per_s": None,
@@ -470,7 +486,10 @@ class PPFTracker:
         return cloud, feat, mask[:, self._net_parts]
 
     def _segment(self, mask: np.ndarray, distance: np.ndarray) -> np.ndarray:
-        return assign_points(mask, distance, self.cfg.segment_sigma_m, self.cfg.segment_max_m)
+        cfg = self.cfg
+        return assign_points(
+            mask, distance, cfg.segment_sigma_m, cfg.segment_max_m, cfg.segment_outliers
+        )
 
     def _model_distance(self, points: np.ndarray) -> np.ndarray:
         """(N, K) metres from each point to each part's posed model; a part whose model has no

@@ -748,3 +748,40 @@ def test_a_part_without_a_model_takes_its_first_frame_with_points_as_keyframe(
     interval = adapter._tracker.cfg.keyframes.interval
     assert logs["fixed"] == [0, *range(interval, len(counts) + 1, interval)]
     assert first < min(interval, len(counts))  # the dynamic rule took one the fixed did not
+
+
+def test_points_of_no_part_reach_no_pair_and_no_part_s_points(tiny_store, checkpoints) -> None:
+    """``segment_outliers``: a point labelled K (no part) gives no pair and none of the
+    refinement's points (each full-cloud point takes its nearest subsampled point's label), and
+    a tracker with the setting on tracks frames with clutter beside the object."""
+    import dataclasses
+
+    from scipy.spatial import cKDTree
+
+    from ppf_tracker.inputs import pair_inputs
+    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+
+    store = open_store(tiny_store)
+    meta, init, joints = _test_video_start(store, "laptop")
+    ckpt = load_checkpoint(checkpoints / "pm_videos" / "laptop.pt")
+    frames = store.read(meta.video_id, "obs/points", [0, 1, 2])
+    points = frames[0].astype(np.float64)
+    tracker = PPFTracker(ckpt, dataclasses.replace(TrackerConfig(), segment_outliers=True))
+    tracker.reset(points, meta.parts, init.poses, init.extents, joints, 0.0)
+    k_parts = len(meta.parts)
+    cloud, _, _ = tracker._encode(points)
+    labels = np.full(len(cloud.points), k_parts)
+    labels[:60] = 0
+    pairs = pair_inputs(cloud, labels, k_parts, 32, 2, np.random.default_rng(0))
+    assert set(pairs.part.tolist()) == {0} and pairs.index.max() < 60
+    observed = tracker._observed_parts(points, cloud, labels)
+    assert all(len(observed[k]) == 0 for k in range(1, k_parts))
+    _, nearest = cKDTree(cloud.points).query(observed[0])
+    assert len(observed[0]) and (nearest < 60).all()
+
+    rng = np.random.default_rng(1)
+    clutter = points.mean(0) + np.array([0.0, 0.0, 0.4]) + rng.normal(0, 0.03, (400, 3))
+    for t, frame in enumerate(frames[1:], start=1):
+        cloud_t = np.concatenate([frame, clutter]).astype(np.float32)
+        poses, extents = tracker.step(cloud_t, t / 15.0)
+        assert np.isfinite(poses).all() and poses.shape == (k_parts, 4, 4)
