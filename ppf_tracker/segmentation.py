@@ -41,7 +41,7 @@ def assign_points(
     log_p = -np.logaddexp(0.0, -mask_logits)
     d = np.minimum(model_distance, max_distance_m)
     score = log_p - d**2 / (2 * sigma_m**2)
-    if outliers and len(score):
+    if outliers:
         none = -np.logaddexp(0.0, mask_logits.max(axis=1)) - max_distance_m**2 / (2 * sigma_m**2)
         score = np.concatenate([score, none[:, None]], axis=1)
     return np.argmax(score, axis=1)
