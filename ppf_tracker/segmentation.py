@@ -32,7 +32,6 @@ def assign_points(
         model_distance: (N, K) metres.
         sigma_m: the geometric prior's scale, metres.
         max_distance_m: distances are clipped here, so a far point is left to the mask head.
-
         outliers: allow the "no part" class (index K).
 
     Returns:

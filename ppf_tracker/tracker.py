@@ -136,8 +136,8 @@ class TrackerConfig:
         fuse_spacing, fused_points: see ``model_update``.
         segment_sigma_m, segment_max_m: the geometric prior of the point assignment, metres.
         segment_outliers: a point may be no part's (``segmentation.assign_points``): a crop
-            grown around the object's mask holds support and clutter (a fifth of a robot
-            frame's points, up to two fifths of a small ReArt object's), which otherwise go
+            grown around the object's mask holds support and clutter (a tenth to a fifth of
+            a robot frame's points, up to two fifths of a small ReArt object's), which otherwise go
             to some part, its votes, its refinement and its model.
         box_prior_sliding: in the point assignment a prismatic child part (a drawer) is as near
             to a point as the nearer of its posed model and its posed box (the tracked
