@@ -8,7 +8,6 @@ files, atomically, so an interrupted run resumes where it stopped.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable, Iterable
@@ -21,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from datasets.store import StoreError, open_store
+from datasets.video_meta import VideoMeta
 from harness.episode import run_episode
 from harness.results_io import (
     method_slug,
@@ -41,7 +41,7 @@ from harness.tracker_process import (
     sandbox_available,
     tracker_for,
 )
-from infra.config_io import to_dict, to_json
+from infra.config_io import from_dict, to_dict, to_json
 from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
 from infra.provenance import provenance
@@ -70,6 +70,8 @@ class EvalConfig:
         methods: method names (rows of the methods table or entry points).
         split: ``test`` (default) or ``train``.
         frame_stride: evaluate every S-th frame (larger inter-frame motion without new data).
+        categories: evaluate only the split's videos of these categories (empty: all of them),
+            e.g. to validate one category's retrained checkpoint.
         method_options: per method, options that change its row's (``make_tracker``'s
             overrides), e.g. ``{"ppf-tracker": {"checkpoints": "data/ckpt"}}``.
         external: methods of another environment (a methods file,
@@ -82,6 +84,7 @@ class EvalConfig:
     frame_stride: int = 1
     method_options: dict[str, dict[str, Any]] = field(default_factory=dict)
     external: dict[str, dict[str, str]] = field(default_factory=dict)
+    categories: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -210,6 +213,14 @@ def check_request(cfg: EvalConfig) -> list[str]:
     metas = store.videos(split=cfg.split)
     if not metas:
         raise EvaluationError(f"{cfg.store} has no {cfg.split} videos")
+    present = sorted({v.category for v in metas})
+    missing = sorted(set(cfg.categories) - set(present))
+    if missing:
+        raise EvaluationError(
+            f"{cfg.store}'s {cfg.split} split has no {', '.join(missing)} videos; "
+            f"its categories: {', '.join(present)}"
+        )
+    metas = selected_videos(metas, cfg)
     parts: dict[str, tuple[str, ...]] = {}
     for v in metas:  # every part name of the category's videos, in first-seen order
         parts[v.category] = tuple(dict.fromkeys((*parts.get(v.category, ()), *v.parts)))
@@ -228,6 +239,20 @@ def check_request(cfg: EvalConfig) -> list[str]:
     return [v.video_id for v in metas]
 
 
+def selected_videos(metas: list[VideoMeta], cfg: EvalConfig) -> list[VideoMeta]:
+    """The videos of ``metas`` (one split's) that ``cfg`` evaluates: those of its categories."""
+    return [v for v in metas if not cfg.categories or v.category in cfg.categories]
+
+
+def _same_configuration(recorded: dict, cfg: EvalConfig) -> bool:
+    """Whether a results folder's config.json is ``cfg``; a field added to :class:`EvalConfig`
+    after the folder was written counts as its default there, so older folders still resume."""
+    try:
+        return to_json(from_dict(EvalConfig, recorded)) == to_json(cfg)
+    except (TypeError, ValueError):  # keys this EvalConfig does not know
+        return False
+
+
 def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
     """Make (or check, to resume) a results folder for ``cfg``; ``overwrite`` empties it.
 
@@ -243,7 +268,7 @@ def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
                 raise EvaluationError(
                     f"{out} exists and is not a results folder; pass --overwrite to replace it"
                 )
-        elif read_json(config_file) != json.loads(to_json(cfg)):
+        elif not _same_configuration(read_json(config_file), cfg):
             raise EvaluationError(
                 f"{out} holds results of a different configuration; pass --overwrite to replace it"
             )
@@ -381,7 +406,7 @@ def finalise(
     per_frame = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     failures_df = pd.DataFrame(failures, columns=["method", "video", "reason"])
     store = open_store(cfg.store, check_videos=False)
-    video_meta = {v.video_id: v for v in store.videos(split=cfg.split)}
+    video_meta = {v.video_id: v for v in selected_videos(store.videos(split=cfg.split), cfg)}
     summary = summarise(
         per_frame, failures_df, video_meta, list(cfg.methods), privileged, store.attrs["dataset"]
     )

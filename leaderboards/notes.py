@@ -38,6 +38,8 @@ def run_command(run: Mapping) -> str:
     args += ["--out", str(run.get("folder", "?"))]
     args += ["--split", str(cfg.get("split", "test"))]
     args += ["--frame-stride", str(cfg.get("frame_stride", 1))]
+    if cfg.get("categories"):
+        args += ["--categories", ",".join(cfg["categories"])]
     workers = (run.get("threads") or {}).get("workers")
     if workers is not None:
         args += ["--workers", str(workers)]

@@ -512,6 +512,10 @@ def evaluate(
     out: Annotated[str, typer.Option(help="The results folder (path or URL).")],
     split: Annotated[str, typer.Option(help="test or train.")] = "test",
     frame_stride: Annotated[int, typer.Option(help="Evaluate every S-th frame.")] = 1,
+    categories: Annotated[
+        str | None,
+        typer.Option(help="Comma-separated categories to evaluate (default: all of the split's)."),
+    ] = None,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
@@ -587,6 +591,9 @@ def evaluate(
         frame_stride=frame_stride,
         method_options=options,
         external=external,
+        categories=tuple(
+            dict.fromkeys(c.strip() for c in (categories or "").split(",") if c.strip())
+        ),
     )
     executor = None
     if sandbox == "auto":

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
+import pandas as pd
 from typer.testing import CliRunner
 
 from ppfbench.cli import app
@@ -72,3 +74,26 @@ def test_console_script_exits_2_with_one_line(tmp_path):
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "does not exist" in proc.stderr
+
+
+def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store, tmp_path):
+    import shutil
+
+    from ppf_tracker.checkpoint import CHECKPOINT_DIR
+
+    own = tmp_path / "ckpts" / "pm_videos"
+    own.mkdir(parents=True)
+    shutil.copy(CHECKPOINT_DIR / "pm_videos" / "laptop.pt", own / "laptop.pt")
+    base = ["evaluate", "--data", str(tiny_store), "--methods", "ppf-tracker", "--workers", "1"]
+    base += ["--checkpoints", str(tmp_path / "ckpts")]
+    result = runner.invoke(app, [*base, "--out", str(tmp_path / "all")])
+    assert result.exit_code == 2 and "drawer" in result.output  # no drawer checkpoint there
+    assert not (tmp_path / "all").exists()
+    out = tmp_path / "laptop"
+    result = runner.invoke(app, [*base, "--out", str(out), "--categories", "laptop"])
+    assert result.exit_code == 0, result.output
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["categories"] == ["laptop"]
+    assert set(pd.read_parquet(out / "per_frame.parquet")["category"]) == {"laptop"}
+    result = runner.invoke(app, [*base, "--out", str(out), "--categories", "chair"])
+    assert result.exit_code == 2 and "has no chair videos" in result.output

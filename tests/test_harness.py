@@ -217,6 +217,39 @@ def test_results_resume_and_refuse_another_configuration(tiny_store, tmp_path):
     assert sorted(rows["frame"].unique()) == [2, 4]
 
 
+def test_categories_choose_the_videos_and_the_summary(tiny_store, tmp_path):
+    out = tmp_path / "res"
+    cfg = EvalConfig(store=str(tiny_store), methods=("static",), categories=("drawer",))
+    summary = evaluate(cfg, out)
+    drawers = {
+        v.video_id for v in open_store(tiny_store).videos(split="test") if v.category == "drawer"
+    }
+    rows = pd.read_parquet(out / "per_frame.parquet")
+    assert set(rows["video"]) == drawers and set(rows["category"]) == {"drawer"}
+    assert set(summary["category"]) == {"drawer"}
+    assert {p.stem for p in (out / "videos" / "static").glob("*.json")} == drawers
+    with pytest.raises(EvaluationError, match="different configuration"):
+        evaluate(dataclasses.replace(cfg, categories=("laptop",)), out)
+    with pytest.raises(
+        EvaluationError, match="has no chair videos; its categories: drawer, laptop"
+    ):
+        evaluate(dataclasses.replace(cfg, categories=("chair",)), tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+
+
+def test_a_results_folder_from_before_the_categories_field_resumes(tiny_store, tmp_path):
+    out = tmp_path / "res"
+    cfg = EvalConfig(store=str(tiny_store), methods=("static",))
+    evaluate(cfg, out)
+    recorded = json.loads((out / "config.json").read_text())
+    del recorded["categories"]  # as a folder written before the field existed
+    (out / "config.json").write_text(json.dumps(recorded))
+    done = sorted((out / "videos" / "static").glob("*.json"))
+    stamps = [f.stat().st_mtime_ns for f in done]
+    evaluate(cfg, out)  # resumed: nothing is run again
+    assert [f.stat().st_mtime_ns for f in done] == stamps
+
+
 def test_bad_requests(tiny_store, tmp_path):
     with pytest.raises(EvaluationError, match="unknown method 'nope'; known: .*icp.*static"):
         evaluate(EvalConfig(store=str(tiny_store), methods=("nope",)), tmp_path / "r")

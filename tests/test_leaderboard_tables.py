@@ -857,3 +857,12 @@ def test_plots_drawn_by_a_process_pool_are_the_same_files(results_dir, tmp_path)
     pooled = [p for p in pooled if p.suffix == ".png"]
     assert here and [p.name for p in here] == [p.name for p in pooled]
     assert all(a.read_bytes() == b.read_bytes() for a, b in zip(here, pooled, strict=True))
+
+
+def test_a_rebuilt_command_names_the_categories_only_where_a_run_chose_some():
+    from leaderboards.notes import run_command
+
+    cfg = {"store": "s.zarr", "methods": ["icp"], "split": "train", "frame_stride": 4}
+    assert "--categories" not in run_command({"config": {**cfg, "categories": []}})
+    rebuilt = run_command({"config": {**cfg, "categories": ["laptop", "drawer"]}})
+    assert rebuilt.endswith("--split train --frame-stride 4 --categories laptop,drawer")
