@@ -168,6 +168,9 @@ _Overwrite = Annotated[
     bool, typer.Option("--overwrite", help="Replace an existing store (default: resume it).")
 ]
 _Store = Annotated[str, typer.Argument(metavar="STORE", help="The store (path or URL).")]
+_Categories = Annotated[
+    str | None, typer.Option(help="Comma-separated categories (default: all five).")
+]
 
 
 @generate_app.command("pm-videos")
@@ -175,9 +178,7 @@ def generate_pm_videos(
     out: _Out,
     profile: _Profile = "quick",
     seed: _Seed = 0,
-    categories: Annotated[
-        str | None, typer.Option(help="Comma-separated categories (default: all five).")
-    ] = None,
+    categories: _Categories = None,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
@@ -210,7 +211,7 @@ def generate_pm_videos(
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
     overrides: dict = {"seed": seed, "renderer": renderer}
     if categories:
-        overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
+        overrides["categories"] = _names(categories)
     if partnet_root is not None:
         if category is None:
             fail("with --partnet-root give --category")
@@ -299,9 +300,7 @@ def generate_reart_videos(
     out: _Out,
     profile: _Profile = "quick",
     seed: _Seed = 0,
-    categories: Annotated[
-        str | None, typer.Option(help="Comma-separated categories (default: all five).")
-    ] = None,
+    categories: _Categories = None,
     workers: _Workers = 2,
     executor_kind: _Executor = "local",
     address: _Address = None,
@@ -324,7 +323,7 @@ def generate_reart_videos(
     hand-held camera through a consumer depth camera's noise model."""
     overrides: dict = {"seed": seed, "train_ids": _names(train_ids), "test_ids": _names(test_ids)}
     if categories:
-        overrides["categories"] = tuple(c.strip() for c in categories.split(",") if c.strip())
+        overrides["categories"] = _names(categories)
     _run_generation(
         "reart_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
@@ -591,9 +590,7 @@ def evaluate(
         frame_stride=frame_stride,
         method_options=options,
         external=external,
-        categories=tuple(
-            dict.fromkeys(c.strip() for c in (categories or "").split(",") if c.strip())
-        ),
+        categories=_names(categories),
     )
     executor = None
     if sandbox == "auto":
