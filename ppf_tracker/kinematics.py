@@ -167,3 +167,66 @@ def descendants(joints: list[Joint], k: int) -> list[int]:
         out.append(todo.pop())
         todo.extend(j.child for j in joints if j.parent == out[-1])
     return out
+
+
+def place_slide_fronts(
+    poses: np.ndarray,
+    observed: list[np.ndarray],
+    extents: np.ndarray,
+    joints: list[Joint],
+    quantile: float,
+    margin_m: float,
+    lateral_m: float,
+    min_points: int,
+) -> tuple[np.ndarray, list[int]]:
+    """Slide every prismatic child along its joint so that its box's front lies on its points.
+
+    A drawer's front is its box's face on the positive side of its slide (the side it opens
+    to: positive joint states open, docs/PROTOCOL.md "Canonical frames"), and the outermost of
+    its points lie on it, whatever its state. So, along the slide direction in the child's
+    frame: where the ``quantile`` of its points' coordinates lies beyond the front, the child
+    is slid out until the front is there; where it lies more than ``margin_m`` behind the
+    front, the child is slid in until it is ``margin_m`` behind. Only the points within its
+    box across the slide (``lateral_m`` of slack) count: a neighbouring drawer's points, which
+    the mask head may give it, lie above or below it.
+
+    Args:
+        poses: (K, 4, 4) camera_from_part estimates.
+        observed: K arrays (N_k, 3), each part's assigned points, camera frame, metres.
+        extents: (K, 3) box side lengths along the part axes, metres.
+        joints: the single joints of the kinematic tree, parents before children.
+        quantile: in (0.5, 1]: the share of a child's points taken to lie behind its front.
+        margin_m: how far behind the front those points may lie before the child is slid in.
+        lateral_m: slack of the box across the slide, metres.
+        min_points: a child with fewer points within its box across the slide is not moved.
+
+    Returns:
+        The (K, 4, 4) poses, each moved child with its descendants; the indices moved.
+    """
+    out = np.array(poses, np.float64, copy=True)
+    moved = []
+    for j in joints:
+        k = j.child
+        if j.type != "prismatic" or len(observed[k]) < min_points:
+            continue
+        # the slide direction in the child's frame, and the box's reach along it
+        axis = out[k, :3, :3].T @ out[j.parent, :3, :3] @ _unit(j.axis_direction)
+        reach = 0.5 * float(np.abs(axis) @ extents[k])
+        local = apply(invert(out[k]), observed[k])
+        along = local @ axis
+        across = local - along[:, None] * axis
+        inside = np.all(np.abs(across) <= extents[k] / 2 + lateral_m, axis=1)
+        if inside.sum() < min_points:
+            continue
+        gap = float(np.quantile(along[inside], quantile)) - reach  # > 0: points beyond the front
+        shift = max(gap, 0.0) + min(gap + margin_m, 0.0)
+        if shift == 0.0:
+            continue
+        move = np.eye(4)
+        move[:3, 3] = shift * axis
+        new = out[k] @ move
+        below = descendants(joints, k)[1:]
+        out[below] = new @ invert(out[k]) @ out[below]
+        out[k] = new
+        moved.append(k)
+    return out, moved

@@ -20,8 +20,9 @@ Per frame:
    registration that turns the part by more than ``align_gate_deg`` is not used), and all
    parts are refined together from there (``refine.py``): keyframe models, the votes, the
    joints, and a prior on the root part's motion since the previous frame. A prismatic child
-   that moved along its joint faster than ``max_slide_m_per_s`` is held back to it (and a
-   registration that moves one faster is not used).
+   is slid along its joint until its box's front lies on its points (``front_quantile``),
+   and one that moved along its joint faster than ``max_slide_m_per_s`` is held back to it
+   (and a registration that moves one faster is not used).
 6. The keyframe policy (``keyframes.py``) decides, per part, whether this frame becomes its
    keyframe; a new keyframe's observation, moved into the part frame, grows the part's model
    (``model_update``: the points the model does not cover yet are added) or replaces it.
@@ -63,6 +64,7 @@ from ppf_tracker.kinematics import (
     descendants,
     joint_constraints,
     limit_slides,
+    place_slide_fronts,
 )
 from ppf_tracker.lie import extrapolate_pose, rotation_angle_deg
 from ppf_tracker.refine import (
@@ -185,6 +187,15 @@ class TrackerConfig:
             by the prediction (``velocity``). The ICP registration of such a part that moves it
             farther than that is not used either (as one that turns a part past
             ``align_gate_deg``). docs/PPF_TRACKER.md has the validation figures.
+        front_quantile, front_margin_m, front_lateral_m: after the refinement, each prismatic
+            child part (a drawer) is slid along its joint so that its box (its frame-0 extents)
+            has its front on its assigned points (``kinematics.place_slide_fronts``; None:
+            off): out to where the ``front_quantile`` of them lies, where that is beyond its
+            front, or in to ``front_margin_m`` beyond them, where they lie farther behind
+            it; only points within ``front_lateral_m`` of its box across the slide count. A
+            drawer whose model began empty (closed at frame 0) or was fused at a lagging
+            estimate is otherwise held by its own geometry while it opens or closes (on for
+            PM-Videos; docs/PPF_TRACKER.md has the validation figures).
         reanchor_frames: after this many tracked frames, each part's frame is moved to the
             median of its centre votes over those frames, expressed in the part's own frame
             (0: never). A part model built from observations carries the initial pose's
@@ -226,6 +237,9 @@ class TrackerConfig:
     velocity: float = 0.5
     correspondence_m_per_s: float | None = 0.2
     max_slide_m_per_s: float | None = 0.3
+    front_quantile: float | None = 0.9
+    front_margin_m: float = 0.06
+    front_lateral_m: float = 0.01
     reanchor_frames: int = 0
     vote_sigma_from_validation: bool = True
     vote: VoteConfig = field(default_factory=VoteConfig)
@@ -408,6 +422,7 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   10.33 at stride 4 (+0.42, -1.35 to +2.45; 13 either way). Both keep it off.
     "reart_videos": {
         "tracker": {
+            "front_quantile": None,
             "segment_outliers": True,
             "velocity": 0.0,
             "reanchor_frames": 10,
@@ -545,6 +560,7 @@ class PPFTracker:
         self._n_parts = len(part_names)
         self._poses = np.asarray(poses, np.float64).copy()
         self._extents = np.asarray(extents, np.float64).copy()
+        self._initial_extents = self._extents.copy()
         children = {j.child for j in joints}
         self._roots = np.array([k not in children for k in range(self._n_parts)])
         self._root = int(np.flatnonzero(self._roots)[0])
@@ -725,6 +741,17 @@ class PPFTracker:
                 from_votes, energy_votes = refine(votes)
                 if energy_votes < energy:
                     self._poses = from_votes
+            if self.cfg.front_quantile is not None:
+                self._poses, _ = place_slide_fronts(
+                    self._poses,
+                    observed,
+                    self._initial_extents,
+                    self._search_joints,
+                    self.cfg.front_quantile,
+                    self.cfg.front_margin_m,
+                    self.cfg.front_lateral_m,
+                    self.cfg.min_part_points,
+                )
             if reach is not None:
                 self._poses, _ = limit_slides(self._before, self._poses, self._search_joints, reach)
         if self.cfg.takeover_deg is not None:

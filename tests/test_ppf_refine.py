@@ -1,5 +1,5 @@
 """Kinematic refinement lowers its energy and pulls joint points together; part models fuse and
-thin; the keyframe rule; the slide limit."""
+thin; the keyframe rule; the slide limit; drawer fronts placed on their points."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from ppf_tracker.kinematics import (
     constraint_residuals,
     joint_constraints,
     limit_slides,
+    place_slide_fronts,
 )
 from ppf_tracker.lie import se3_exp, so3_exp, so3_log
 from ppf_tracker.refine import (
@@ -326,3 +327,60 @@ def test_a_slide_held_at_every_frame_stays_rigid() -> None:
         r = pose[:3, :3]
         np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-9)
         assert np.linalg.det(r) == pytest.approx(1.0, abs=1e-9)
+
+
+_DRAWER_EXTENTS = np.array([[0.5, 0.5, 0.6], [0.3, 0.4, 0.1], [0.02, 0.02, 0.02], [0.02, 0.4, 0.5]])
+
+
+def _front_points(poses: np.ndarray, front_x: float, up_m: float = 0.0) -> np.ndarray:
+    """(200, 3) camera-frame points of a drawer's front face at ``front_x`` along its slide in
+    the frame of the drawer posed at ``poses[1]`` (its box's front is at +0.15), ``up_m`` above
+    its centre."""
+    rng = np.random.default_rng(3)
+    local = np.column_stack(
+        [
+            np.full(200, front_x),
+            rng.uniform(-0.19, 0.19, 200),
+            up_m + rng.uniform(-0.045, 0.045, 200),
+        ]
+    )
+    return apply(poses[1], local)
+
+
+def _placed(poses: np.ndarray, drawer_points: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    observed = [np.zeros((0, 3)), drawer_points, np.zeros((0, 3)), np.zeros((0, 3))]
+    return place_slide_fronts(
+        poses, observed, _DRAWER_EXTENTS, _CABINET_JOINTS, 0.9, 0.06, 0.01, 12
+    )
+
+
+def test_a_drawer_whose_points_lie_past_its_front_is_slid_out_to_them() -> None:
+    """Estimated closed, the drawer shows its front 10 cm past its box: it slides out 10 cm
+    along the cabinet's axis, the knob with it; the cabinet and the door stay; nothing turns."""
+    estimate = _cabinet(0.10, 0.03)
+    out, moved = _placed(estimate, _front_points(estimate, 0.25))
+    assert moved == [1]
+    np.testing.assert_allclose(out, _cabinet(0.20, 0.03), atol=1e-12)
+
+
+def test_a_drawer_whose_points_lie_far_behind_its_front_is_slid_in_to_the_margin() -> None:
+    """Estimated open, the drawer shows its front 20 cm inside its box: it slides in until
+    its front is 6 cm past them (14 cm); points within 6 cm of the front move nothing."""
+    estimate = _cabinet(0.30)
+    out, moved = _placed(estimate, _front_points(estimate, -0.05))
+    assert moved == [1]
+    np.testing.assert_allclose(out, _cabinet(0.16), atol=1e-12)
+    out, moved = _placed(estimate, _front_points(estimate, 0.10))
+    assert moved == []
+    np.testing.assert_array_equal(out, estimate)
+
+
+def test_points_beside_the_drawer_across_its_slide_do_not_move_it() -> None:
+    """A neighbouring drawer's front, 12 cm above this one (outside its 10 cm box across the
+    slide) and 10 cm farther out, is not this drawer's: nothing moves; too few points neither."""
+    estimate = _cabinet(0.10)
+    out, moved = _placed(estimate, _front_points(estimate, 0.25, up_m=0.12))
+    assert moved == []
+    np.testing.assert_array_equal(out, estimate)
+    out, moved = _placed(estimate, _front_points(estimate, 0.25)[:11])
+    assert moved == []
