@@ -37,7 +37,7 @@ import torch
 import torch.nn.functional as F
 
 from datasets.training_frames import DrawnFrames, FrameSourceError, can_draw
-from ppf_tracker.checkpoint import Checkpoint, build_net, load_checkpoint
+from ppf_tracker.checkpoint import Checkpoint, CheckpointError, build_net, load_checkpoint
 from ppf_tracker.inference import encode_cloud, pair_distributions
 from ppf_tracker.inputs import cloud_inputs, pair_inputs
 from ppf_tracker.lie import so3_exp, so3_log
@@ -590,6 +590,43 @@ def validate(
         "reference_translation_m": translation_m,
         "mask_accuracy": mask_ok / max(mask_n, 1),
     }
+
+
+def validate_checkpoints(
+    store, category: str, paths: list[str | Path], cfg: TrainConfig
+) -> list[dict[str, float]]:
+    """Each checkpoint's :func:`validate` figures on the frames ``ppfbench train`` validates
+    on for ``cfg`` (the store's held-out train instances, drawn with its seed, or its own
+    frames; the same sampling seed as the training curve's), so that a retrained network can
+    be compared with the one it would replace on the same frames.
+
+    Raises:
+        TrainingError: a checkpoint cannot be read, or was trained for another dataset,
+            category or parts (one sentence).
+    """
+    dataset = store.attrs["dataset"]
+    checkpoints = []
+    for path in paths:
+        try:
+            ckpt = load_checkpoint(path)
+        except CheckpointError as exc:
+            raise TrainingError(str(exc)) from None
+        if (ckpt.dataset, ckpt.category) != (dataset, category):
+            raise TrainingError(
+                f"{path} is a {ckpt.dataset}/{ckpt.category} network, not one for "
+                f"{dataset}/{category}"
+            )
+        checkpoints.append(ckpt)
+    data = load_training_data(store, category, cfg)
+    for path, ckpt in zip(paths, checkpoints, strict=True):
+        if ckpt.part_names != data.part_names:
+            raise TrainingError(
+                f"{path} was trained on the parts {', '.join(ckpt.part_names)}; the store's "
+                f"{category} has {', '.join(data.part_names)}"
+            )
+    return [
+        validate(ckpt, data.validation, np.random.default_rng(cfg.seed + 1)) for ckpt in checkpoints
+    ]
 
 
 def train_category(

@@ -736,6 +736,61 @@ def train(
     )
 
 
+@app.command("validate-checkpoint")
+def validate_checkpoint(
+    data: Annotated[
+        str, typer.Option(help="The store the checkpoints were trained on (its train split).")
+    ],
+    category: Annotated[str, typer.Option(help="The category, e.g. laptop.")],
+    checkpoints: Annotated[
+        str | None,
+        typer.Option(
+            help="Comma-separated checkpoint files (default: the committed one of the "
+            "store's dataset)."
+        ),
+    ] = None,
+    source: Annotated[
+        str,
+        typer.Option(help="stream or store: the validation frames `train --source` uses."),
+    ] = "stream",
+    data_workers: Annotated[
+        int, typer.Option(help="Processes that render the validation frames.")
+    ] = 1,
+) -> None:
+    """Score checkpoints on the validation frames `ppfbench train` uses.
+
+    The frames of the held-out train instances (the test split is never read), drawn as the
+    training drew them; per checkpoint one line: voted rotation and centre error from a
+    5 deg / 2 cm reference, and mask accuracy. A retrained network is compared with the one
+    it would replace on the same frames."""
+    from datasets.store import StoreError, open_store
+    from ppf_tracker.checkpoint import default_path
+    from ppf_tracker.training import TrainConfig, TrainingError, validate_checkpoints
+
+    if source not in ("stream", "store"):
+        fail(f"unknown --source {source!r}; known: stream, store")
+    if data_workers <= 0:
+        fail("--data-workers must be positive")
+    try:
+        store = open_store(data)
+    except StoreError as exc:
+        fail(str(exc))
+    paths = list(_names(checkpoints)) or [default_path(str(store.attrs["dataset"]), category)]
+    cfg = TrainConfig(source=source, data_workers=data_workers)
+    try:
+        figures = validate_checkpoints(store, category, paths, cfg)
+    except TrainingError as exc:
+        fail(str(exc))
+    for path, v in zip(paths, figures, strict=True):
+        if not v["frames"]:
+            fail(f"the store's train split has no held-out {category} frames to validate on")
+        typer.echo(
+            f"{path}: rotation {v['rotation_error_deg']:.2f} deg, centre "
+            f"{v['centre_error_m'] * 100:.2f} cm, mask accuracy {v['mask_accuracy']:.3f} "
+            f"({v['frames']} validation frames)"
+        )
+
+
 @app.command()
 def export(
     data: Annotated[str, typer.Option(help="The store whose split is exported.")],

@@ -121,6 +121,25 @@ def test_train_command_writes_checkpoint_and_manifest(tiny_store, tmp_path) -> N
     assert bad.exit_code == 2 and "no videos of 'toaster'" in bad.output
 
 
+def test_validate_checkpoint_refuses_another_category_s_network(tiny_store, checkpoints):
+    """`ppfbench validate-checkpoint`: another category's network, a missing file, or a store
+    with no held-out frames is one sentence and exit 2 (the frames it scores on are
+    ``validate_checkpoints``', tested in tests/test_training_stream.py)."""
+    from ppfbench.cli import app
+
+    laptop = checkpoints / "pm_videos" / "laptop.pt"
+    args = ["validate-checkpoint", "--data", str(tiny_store)]
+    for extra, message in (
+        (["--category", "drawer", "--checkpoints", str(laptop)], "not one for pm_videos/drawer"),
+        (["--category", "laptop", "--checkpoints", "none.pt"], "no PPF-Tracker checkpoint"),
+        (["--category", "laptop", "--checkpoints", str(laptop), "--source", "store"], "no held"),
+        (["--category", "laptop", "--source", "cache"], "unknown --source"),
+    ):
+        result = CliRunner().invoke(app, [*args, *extra])
+        assert result.exit_code == 2 and message in result.output, result.output
+        assert "Traceback" not in result.output
+
+
 def test_every_adapter_tracks_the_test_split(tiny_store, checkpoints, tmp_path):
     from harness.runner import EvalConfig, evaluate
 

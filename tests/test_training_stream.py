@@ -20,6 +20,7 @@ from ppf_tracker.training import (
     state_path,
     targets_met,
     train_category,
+    validate_checkpoints,
 )
 
 TINY = TrainConfig(
@@ -94,6 +95,10 @@ def test_stream_training_resumes_with_its_curve(tiny_store, tmp_path) -> None:
     # Replacing (not resuming) records the replaced checkpoint's figures on the same frames.
     fresh = train_category(store, "laptop", out, TINY)
     assert fresh["steps"] == 6 and fresh["replaced_validation"]["frames"] == 2
+    # The same frames scored again (`ppfbench validate-checkpoint`): the manifest's figures.
+    (again_figures,) = validate_checkpoints(store, "laptop", [out], TINY)
+    for name in ("rotation_error_deg", "centre_error_m", "mask_accuracy"):
+        assert again_figures[name] == fresh["validation"][name]
 
 
 def test_train_command_refuses_bad_options(tiny_store) -> None:
