@@ -422,8 +422,8 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     #   10.33 at stride 4 (+0.42, -1.35 to +2.45; 13 either way). Both keep it off.
     # - ReArt-Videos keeps the drawers' fronts where the refinement put them (``front_quantile``
     #   None): on its 24 drawer and cutter validation videos placing them made stride 1 3.58 ->
-    #   3.76 degrees, 1.84 -> 2.09 cm (a part lost in 0 -> 1) and stride 4 1.93 -> 2.14 cm,
-    #   where PM-Videos' drawers gained (docs/PPF_TRACKER.md).
+    #   3.72 degrees, 1.84 -> 2.03 cm and stride 4 3.99 -> 4.09, 1.93 -> 2.03 cm (none lost
+    #   either way), where PM-Videos' drawers gained (docs/PPF_TRACKER.md).
     "reart_videos": {
         "tracker": {
             "front_quantile": None,
