@@ -602,7 +602,7 @@ def validate_checkpoints(
 
     Raises:
         TrainingError: a checkpoint cannot be read, or was trained for another dataset,
-            category or parts (one sentence).
+            category or parts, or the store has no validation frames (one sentence).
     """
     dataset = store.attrs["dataset"]
     checkpoints = []
@@ -618,6 +618,10 @@ def validate_checkpoints(
             )
         checkpoints.append(ckpt)
     data = load_training_data(store, category, cfg)
+    if not data.validation:
+        raise TrainingError(
+            f"the store's train split has no held-out {category} frames to validate on"
+        )
     for path, ckpt in zip(paths, checkpoints, strict=True):
         if ckpt.part_names != data.part_names:
             raise TrainingError(

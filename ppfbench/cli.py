@@ -249,8 +249,8 @@ def _settings(text: str) -> dict:
 
 
 def _names(text: str | None) -> tuple[str, ...]:
-    """A comma-separated list as a tuple, blanks dropped."""
-    return tuple(i.strip() for i in (text or "").split(",") if i.strip())
+    """A comma-separated list as a tuple, blanks and repeats dropped (first order kept)."""
+    return tuple(dict.fromkeys(i.strip() for i in (text or "").split(",") if i.strip()))
 
 
 def _run_generation(
@@ -782,8 +782,6 @@ def validate_checkpoint(
     except TrainingError as exc:
         fail(str(exc))
     for path, v in zip(paths, figures, strict=True):
-        if not v["frames"]:
-            fail(f"the store's train split has no held-out {category} frames to validate on")
         typer.echo(
             f"{path}: rotation {v['rotation_error_deg']:.2f} deg, centre "
             f"{v['centre_error_m'] * 100:.2f} cm, mask accuracy {v['mask_accuracy']:.3f} "

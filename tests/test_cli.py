@@ -90,7 +90,7 @@ def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store,
     assert result.exit_code == 2 and "drawer" in result.output  # no drawer checkpoint there
     assert not (tmp_path / "all").exists()
     out = tmp_path / "laptop"
-    result = runner.invoke(app, [*base, "--out", str(out), "--categories", "laptop"])
+    result = runner.invoke(app, [*base, "--out", str(out), "--categories", "laptop, laptop"])
     assert result.exit_code == 0, result.output
     run = json.loads((out / "run.json").read_text())
     assert run["config"]["categories"] == ["laptop"]
