@@ -423,7 +423,9 @@ DATASET_SETTINGS: dict[str, dict[str, dict]] = {
     # - ReArt-Videos keeps the drawers' fronts where the refinement put them (``front_quantile``
     #   None): on its 24 drawer and cutter validation videos placing them made stride 1 3.58 ->
     #   3.72 degrees, 1.84 -> 2.03 cm and stride 4 3.99 -> 4.09, 1.93 -> 2.03 cm (none lost
-    #   either way), where PM-Videos' drawers gained (docs/PPF_TRACKER.md).
+    #   either way), where PM-Videos' drawers gained (docs/PPF_TRACKER.md). Traced: in a third
+    #   of its moves over 1 cm most of the deciding points were not the drawer's (background,
+    #   the cabinet, the next drawer), and those moves were mostly wrong.
     "reart_videos": {
         "tracker": {
             "front_quantile": None,
