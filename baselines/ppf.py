@@ -19,7 +19,8 @@ from ppf_tracker.checkpoint import (
     validation_rotation_deg,
 )
 from ppf_tracker.kinematics import Joint
-from ppf_tracker.tracker import PPFTracker, TrackerConfig
+from ppf_tracker.settings import TrackerConfig
+from ppf_tracker.tracker import PPFTracker
 from trackers.protocol import InitInfo, Observation, PartEstimates
 
 

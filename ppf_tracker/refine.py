@@ -48,7 +48,7 @@ class RefineConfig:
             its nearest other one): a model point's residual cannot fall much below the gaps of
             a sparse observation, so a large part seen at 1-2 cm spacing is not held to 4 mm
             (None: ``geo_sigma_m`` for every part). 1.0 on every dataset, chosen on validation
-            videos (``ppf_tracker.tracker.DATASET_SETTINGS``' notes, docs/PPF_TRACKER.md).
+            videos (``ppf_tracker.settings.DATASET_SETTINGS``' notes, docs/PPF_TRACKER.md).
         huber_m: Huber threshold of a point residual, metres.
         max_correspondence_m: model matches farther than this are dropped, metres.
         vote_sigma_deg, vote_sigma_m: how far the refinement may move from the vote.

@@ -228,7 +228,7 @@ def generate_pm_videos(
 def _settings(text: str) -> dict:
     """``NAME=VALUE,...`` as a dict (each value as JSON where it parses, else as text), checked
     against PPF-Tracker's settings; a bad one is one sentence and exit 2."""
-    from ppf_tracker.tracker import TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
 
     chosen = {}
     # split at the commas that start another NAME= (a list value holds commas of its own)

@@ -127,7 +127,7 @@ def test_the_motion_prior_holds_an_unobservable_turn() -> None:
 
 
 def test_dataset_settings_apply_on_top_of_a_variant() -> None:
-    from ppf_tracker.tracker import TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
 
     ablation = TrackerConfig().with_keyframes(mode="none")
     robot = ablation.for_dataset("robotarm_videos")
@@ -249,7 +249,7 @@ def test_settings_by_dotted_name_take_every_field_and_refuse_the_wrong_kind() ->
     as JSON gives it) leaves the config as it was; a choice outside a Literal is refused."""
     import dataclasses
 
-    from ppf_tracker.tracker import TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
 
     base = TrackerConfig()
 

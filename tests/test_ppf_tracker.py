@@ -307,7 +307,8 @@ def test_the_root_is_levelled_on_the_floor_it_stands_on(tiny_store, checkpoints,
     import dataclasses
 
     from ppf_tracker.lie import so3_exp
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta, init, joints = _test_video_start(store, "laptop")
@@ -364,7 +365,8 @@ def test_a_plane_too_weak_to_drop_can_still_level_the_root(tiny_store, checkpoin
     import dataclasses
 
     from harness.episode import initial_state
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta = next(m for m in store.videos("test") if m.category == "laptop")
@@ -524,7 +526,7 @@ def test_the_vote_sigma_is_the_networks_validation_error_where_that_is_smaller(
     from baselines.ppf import PpfTracker
     from harness.episode import run_episode
     from ppf_tracker.checkpoint import validation_rotation_deg
-    from ppf_tracker.tracker import TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
 
     folder = tmp_path / "checkpoints"
     shutil.copytree(checkpoints, folder)
@@ -577,7 +579,8 @@ def test_the_correspondence_limit_widens_with_the_time_between_tracked_frames(
     import dataclasses
 
     import ppf_tracker.tracker as tracker_module
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta, init, joints = _test_video_start(store, "laptop")
@@ -658,7 +661,8 @@ def test_a_drawer_is_as_near_as_its_box_in_the_point_assignment(tiny_store, chec
 
     from geometry.boxes import box_distance
     from geometry.rigid import apply, invert
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta, init, joints = _test_video_start(store, "drawer")
@@ -778,7 +782,8 @@ def test_points_of_no_part_reach_no_pair_and_no_part_s_points(tiny_store, checkp
     from scipy.spatial import cKDTree
 
     from ppf_tracker.inputs import pair_inputs
-    from ppf_tracker.tracker import PPFTracker, TrackerConfig
+    from ppf_tracker.settings import TrackerConfig
+    from ppf_tracker.tracker import PPFTracker
 
     store = open_store(tiny_store)
     meta, init, joints = _test_video_start(store, "laptop")
