@@ -789,6 +789,49 @@ def validate_checkpoint(
         )
 
 
+@app.command("checkpoints")
+def checkpoints_command(
+    checkpoints: Annotated[
+        str | None,
+        typer.Option(
+            help="A checkpoint folder (DATASET/manifest.json beside DATASET/CATEGORY.pt; "
+            "default: ours)."
+        ),
+    ] = None,
+) -> None:
+    """List PPF-Tracker's networks as their manifests record them: steps, minutes, validation
+    figures against the targets, and the rotation error's slope over the last quarter of
+    the training curve (still falling where negative). A flat end of a schedule says that its
+    learning rate had decayed, not that more steps would not help (docs/PPF_TRACKER.md,
+    Checkpoints)."""
+    from ppf_tracker.checkpoint import CHECKPOINT_DIR
+    from ppf_tracker.checkpoint_report import folder_manifests, manifest_rows
+
+    folder = Path(checkpoints) if checkpoints else CHECKPOINT_DIR
+    rows = manifest_rows(folder_manifests(folder))
+    if not rows:
+        fail(f"no manifest.json in {folder} or its dataset folders")
+
+    def number(value, fmt: str) -> str:
+        return "-" if value is None else format(value, fmt)
+
+    typer.echo(
+        f"{'network':<24}{'steps':>12}{'minutes':>9}{'rot deg':>9}{'centre cm':>11}"
+        f"{'mask':>7}{'deg/1000 steps':>16}  targets met"
+    )
+    for r in rows:
+        steps = f"{number(r['steps'], 'd')}/{number(r['schedule_steps'], 'd')}"
+        centre = None if r["centre_error_m"] is None else r["centre_error_m"] * 100
+        met = [name for name, ok in r["met"].items() if ok]
+        typer.echo(
+            f"{r['network']:<24}{steps:>12}{number(r['train_minutes'], '.1f'):>9}"
+            f"{number(r['rotation_error_deg'], '.2f'):>9}{number(centre, '.2f'):>11}"
+            f"{number(r['mask_accuracy'], '.3f'):>7}"
+            f"{number(r['rotation_per_1000_steps'], '+.2f'):>16}  "
+            f"{', '.join(met) if met else 'none'} (of {len(r['met'])})"
+        )
+
+
 @app.command()
 def export(
     data: Annotated[str, typer.Option(help="The store whose split is exported.")],
