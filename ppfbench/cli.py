@@ -799,9 +799,11 @@ def checkpoints_command(
         ),
     ] = None,
 ) -> None:
-    """List PPF-Tracker's networks as their manifests record them: steps, minutes, validation
-    figures against the targets, and the rotation error's slope over the last quarter of
-    the training curve (still falling where negative). A flat end of a schedule says that its
+    """List PPF-Tracker's networks: training, validation figures, targets met.
+
+    As their manifests record them: steps, minutes, validation figures against the targets,
+    and the rotation error's slope over the last quarter of the training curve (still
+    falling where negative). A flat end of a schedule says that its
     learning rate had decayed, not that more steps would not help (docs/PPF_TRACKER.md,
     Checkpoints)."""
     from ppf_tracker.checkpoint import CHECKPOINT_DIR
