@@ -13,7 +13,12 @@ inside the rectangle 39-136 ns (100 frames each of a ReArt-Videos drawer, a PM-V
 and the Panda, in that order of cost; a 2-core AMD EPYC, 2026-12-17). Because the misses are
 cheap, casting only the rays inside a box around each mesh, projected, row by row, spared a
 third of the drawer's rays but made the drawer's, the laptop's and the Panda's renders 18-19%
-slower: building the runs and gathering their rays cost more than the misses. The support (a
+slower: building the runs and gathering their rays cost more than the misses. One scene per
+frame with every part's triangles moved into the camera frame, cast once over the parts'
+rectangle, took 49-52 ms a frame on a ReArt-Videos drawer (1,056 triangles) against 34-40 ms
+for the scenes per mesh (30 frames, one thread, the same machine, 2026-12-25; the robot's
+135k triangles: 113-120 against 17 ms): building a scene costs more than the rays it
+spares, and its depths differ from these by up to 7e-7 m. The support (a
 table top or the floor) is a rectangle in the world plane z = 0, intersected analytically with
 every ray.
 """
