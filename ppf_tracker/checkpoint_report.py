@@ -74,10 +74,26 @@ def manifest_rows(manifest: dict[str, dict]) -> list[dict]:
 
 def folder_manifests(folder: str | Path) -> dict[str, dict]:
     """Every ``manifest.json`` under ``folder`` (one per dataset folder, or one at its top),
-    merged; empty where there is none."""
+    merged; empty where there is none.
+
+    Raises:
+        ValueError: a manifest that is not JSON, or an entry that is not an object.
+    """
     folder = Path(folder)
     merged: dict[str, dict] = {}
     for path in [folder / "manifest.json", *sorted(folder.glob("*/manifest.json"))]:
-        if path.is_file():
-            merged.update(json.loads(path.read_text()))
+        if not path.is_file():
+            continue
+        try:
+            manifest = json.loads(path.read_text())
+        except ValueError as exc:
+            raise ValueError(f"{path} is not JSON ({exc})") from None
+        bad = (
+            [k for k, v in manifest.items() if not isinstance(v, dict)]
+            if isinstance(manifest, dict)
+            else ["(the whole file)"]
+        )
+        if bad:
+            raise ValueError(f"{path}: {bad[0]} is not a manifest entry (a JSON object)")
+        merged.update(manifest)
     return merged

@@ -810,7 +810,10 @@ def checkpoints_command(
     from ppf_tracker.checkpoint_report import folder_manifests, manifest_rows
 
     folder = Path(checkpoints) if checkpoints else CHECKPOINT_DIR
-    rows = manifest_rows(folder_manifests(folder))
+    try:
+        rows = manifest_rows(folder_manifests(folder))
+    except ValueError as exc:
+        fail(str(exc))
     if not rows:
         fail(f"no manifest.json in {folder} or its dataset folders")
 

@@ -69,3 +69,16 @@ def test_checkpoints_command(tmp_path):
     (line,) = [x for x in result.output.splitlines() if x.startswith("reart_videos/box")]
     assert "500/1000" in line and "2.00" in line  # centre in cm
     assert line.endswith("rotation_error_deg, mask_accuracy (of 3)")
+
+
+def test_checkpoints_command_refuses_a_broken_manifest_in_one_sentence(tmp_path):
+    folder = tmp_path / "pm_videos"
+    folder.mkdir()
+    (folder / "manifest.json").write_text("{not json")
+    result = runner.invoke(app, ["checkpoints", "--checkpoints", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "is not JSON" in result.output and "Traceback" not in result.output
+    (folder / "manifest.json").write_text(json.dumps({"pm_videos/laptop": 3}))
+    result = runner.invoke(app, ["checkpoints", "--checkpoints", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "pm_videos/laptop is not a manifest entry" in result.output
