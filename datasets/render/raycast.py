@@ -18,7 +18,8 @@ frame with every part's triangles moved into the camera frame, cast once over th
 rectangle, took 49-52 ms a frame on a ReArt-Videos drawer (1,056 triangles) against 34-40 ms
 for the scenes per mesh (30 frames, one thread, the same machine, 2026-12-25; the robot's
 135k triangles: 113-120 against 17 ms): building a scene costs more than the rays it
-spares, and its depths differ from these by up to 7e-7 m. The support (a
+spares, and its depths differ from these by up to 7e-7 m (an earlier measurement with every
+mesh in the scene, docs/PPF_TRACKER.md, found the same). The support (a
 table top or the floor) is a rectangle in the world plane z = 0, intersected analytically with
 every ray.
 """
