@@ -16,6 +16,7 @@ Layout::
         gt/joint_states   (T, J)       f8  radians or metres
         gt/camera_poses   (T, 4, 4)    f8  world_from_camera
         gt/object_pose    (4, 4)       f8  world_from_object
+        gt/canonical_points (K, M, 3) f4  optional: part-frame surface points (``canonical_parts``)
     STORE/partial/<video_id>/         a video being written; renamed into videos/ when complete
     STORE/objects/<category>/<id>/    the PartNet-Mobility directories the videos were made from
 

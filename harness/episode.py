@@ -1,6 +1,7 @@
 """Run one tracker over one video: build its inputs from observation arrays, time and check its
-outputs. Ground truth enters only through the perturbed initial state of PROTOCOL.md (and, for a
-tracker that declares them, the part labels); it is read here and nowhere else on this path.
+outputs. Ground truth enters only through the perturbed initial state of PROTOCOL.md and, for a
+tracker that declares them, the privileged inputs (the part labels, the canonical part clouds,
+the ground-truth reset every 15 frames); it is read here and nowhere else on this path.
 """
 
 from __future__ import annotations

@@ -2,9 +2,10 @@
 ``reset`` and ``step``, each a message to ``python -m trackers.worker`` (docs/PROTOCOL.md
 "Process model").
 
-The process gets its command line, a scratch working directory and the environment variables of
-:data:`KEPT_ENVIRONMENT`; what a tracker may see travels in the messages, one frame each. It dies
-with the process that started it (Linux: a parent-death signal). With ``sandbox`` it also runs
+The process gets its command line, a scratch working directory, the environment variables of
+:data:`KEPT_ENVIRONMENT` and a few set here (scratch cache folders, glibc's malloc thresholds);
+what a tracker may see travels in the messages, one frame each. It dies with the process that
+started it (Linux: a parent-death signal). With ``sandbox`` it also runs
 in its own user, mount, PID, IPC and network namespaces (``unshare``): it cannot see the
 harness's processes (their command lines name the store), read the store or the results folder
 (covered by an empty file system, locked: see :data:`_SANDBOX_MOUNTS`), write anywhere but its

@@ -1,8 +1,9 @@
 """The PPF network in plain torch: an SE(3)-invariant point encoder, a pair head, a mask head.
 
 Everything the network sees is invariant under rigid motions of the cloud: the encoder's local
-inputs are point-pair features between a point and its neighbours (PointNet++ style: two scales
-of local neighbourhoods, max-pooled, plus a global max-pooled context), and the pair head's inputs
+inputs are point-pair features between a point and its neighbours (PointNet++ style: three scales
+of local neighbourhoods, the fine one and two dilated coarse ones, max-pooled, plus a global
+max-pooled context), and the pair head's inputs
 are the two points' features and the pair's own PPF. So the per-point features are computed once
 per frame for all parts, and the quasi-canonicalisation does not change them (it decides the
 voting windows; see ``voting.py``).

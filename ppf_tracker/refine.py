@@ -1,4 +1,5 @@
-"""Kinematic-constrained refinement of all part poses together (Gauss-Newton, analytic Jacobians).
+"""Kinematic-constrained refinement of all part poses together (Levenberg-Marquardt, analytic
+Jacobians).
 
 Minimises over the K part poses, starting from the voted poses ``V_k``:
 
@@ -41,7 +42,7 @@ class RefineConfig:
     """Refinement weights.
 
     Attributes:
-        iterations: Gauss-Newton iterations.
+        iterations: Levenberg-Marquardt iterations (see above).
         geo_sigma_m: scale of the geometric term's mean residual, metres.
         geo_sigma_spacing: where set, each part's scale is the larger of ``geo_sigma_m`` and
             this many times the median spacing of its observed points (each point's distance to
