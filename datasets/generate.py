@@ -29,6 +29,7 @@ from datasets.store import (
     clear_partial,
     completed_videos,
     create_store,
+    is_ppfbench_store,
 )
 from datasets.video import VideoJob, run_video_job
 from datasets.video_ids import video_id
@@ -36,7 +37,7 @@ from infra.config_io import to_dict, to_json
 from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
 from infra.provenance import package_version
-from infra.storage import Location
+from infra.storage import Location, output_problem
 
 
 class GenerationError(ValueError):
@@ -278,7 +279,7 @@ def plan_jobs(
 def _open_for_resume(out: Location, cfg: GeneratorConfig) -> zarr.Group:
     if not (out / "zarr.json").is_file():
         raise GenerationError(
-            f"{out} exists and is not a ppfbench store; pass --overwrite to replace it"
+            f"{out} exists and is not a ppfbench store; choose another output folder"
         )
     root = zarr.open_group(store=out.zarr_store(), mode="r+", zarr_format=3)
     attrs = dict(root.attrs)
@@ -329,6 +330,9 @@ def generate(
 
 def _generate_locked(cfg, out: Location, overwrite, executor, progress, render_threads) -> dict:
     splits, jobs = plan_jobs(cfg, out, render_threads)
+    problem = output_problem(out, {}, overwrite, "ppfbench store", is_ppfbench_store)
+    if problem:
+        raise GenerationError(problem)
     if out.exists() and overwrite:
         out.remove()
     if out.exists():

@@ -117,9 +117,10 @@ from datasets.reart_kinematics import check_joint
 from datasets.reart_sequence import ANNOTATIONS, parse_sequence, sequence_dirs
 from datasets.reart_video import build_video
 from datasets.splits import TEST_FRACTION, split_instances
-from datasets.store import create_store, write_video
+from datasets.store import create_store, is_ppfbench_store, write_video
 from datasets.video_ids import video_id
 from infra.provenance import package_version
+from infra.storage import Location, output_problem
 
 DATASET = "reart_real"
 
@@ -159,7 +160,18 @@ def import_reart(
         fail(f"test_fraction must lie in [0, 1], not {test_fraction!r}")
     if not root.is_dir():
         fail(f"{root} is not a directory")
+    problem = output_problem(
+        Location.of(out),
+        {"the input": Location.of(root)},
+        overwrite,
+        "ppfbench store",
+        is_ppfbench_store,
+    )
+    if problem:
+        fail(problem)
     if out.exists() and not overwrite:
+        if out.is_dir() and any(out.iterdir()) and not is_ppfbench_store(out):
+            fail(f"{out} exists and is not a ppfbench store; choose another output folder")
         fail(f"{out} exists; pass --overwrite to replace it")
     if not out.parent.is_dir():
         fail(f"cannot write {out}: {out.parent} is not a directory")

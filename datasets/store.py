@@ -183,6 +183,19 @@ def write_video(
     zarr.open_group(store=final.zarr_store(), mode="r+", zarr_format=3).attrs[VIDEO_COMPLETE] = True
 
 
+def is_ppfbench_store(where: str | os.PathLike | Location) -> bool:
+    """Whether ``where`` holds a ppfbench store of any schema version (its root ``zarr.json``
+    names one), complete or not: what ``--overwrite`` may replace."""
+    root_meta = Location.of(where) / "zarr.json"
+    if not root_meta.is_file():
+        return False
+    try:
+        attrs = json.loads(root_meta.read_text()).get("attributes", {})
+    except (ValueError, AttributeError):
+        return False
+    return isinstance(attrs, dict) and "ppfbench_schema" in attrs
+
+
 def completed_videos(where: str | os.PathLike | Location) -> set[str]:
     """Names of the complete video groups of a store (those with their completion mark; in a
     version 1 store, every group under ``videos/``)."""

@@ -164,7 +164,7 @@ def score_predictions(
 
 
 def _score_locked(store, cfg, pred_dir, videos, out, overwrite) -> None:
-    prepare_out(out, cfg, overwrite)
+    prepare_out(out, cfg, overwrite, {"the predictions folder": Location.of(pred_dir)})
     frame_stride = cfg.frame_stride
     start = time.monotonic()
     jobs = []

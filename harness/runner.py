@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -45,7 +45,7 @@ from infra.config_io import from_dict, to_dict, to_json
 from infra.jobs import run_jobs
 from infra.lock import LockedError, exclusive
 from infra.provenance import provenance
-from infra.storage import Location
+from infra.storage import Location, output_problem
 from trackers.methods import (
     UnknownMethodError,
     available,
@@ -253,12 +253,31 @@ def _same_configuration(recorded: dict, cfg: EvalConfig) -> bool:
         return False
 
 
-def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
+def is_results_folder(where: Location) -> bool:
+    """Whether ``where`` is a results folder (it holds the ``config.json`` of its run)."""
+    return (where / "config.json").is_file()
+
+
+def prepare_out(
+    out: Location,
+    cfg: EvalConfig,
+    overwrite: bool,
+    inputs: Mapping[str, Location] | None = None,
+) -> None:
     """Make (or check, to resume) a results folder for ``cfg``; ``overwrite`` empties it.
 
+    Args:
+        inputs: what else the run reads, by name, besides ``cfg.store`` (which ``out`` may not
+            be, hold or lie inside either: ``infra.storage.output_problem``).
+
     Raises:
-        EvaluationError: a folder of another configuration, or not a results folder.
+        EvaluationError: a folder of another configuration, or not a results folder, or one
+            that overlaps an input (nothing is removed or written then).
     """
+    reads = {"the store": Location.of(cfg.store), **(inputs or {})}
+    problem = output_problem(out, reads, overwrite, "results folder", is_results_folder)
+    if problem:
+        raise EvaluationError(problem)
     config_file = out / "config.json"
     if out.exists() and overwrite:
         out.remove()
@@ -266,7 +285,7 @@ def prepare_out(out: Location, cfg: EvalConfig, overwrite: bool) -> None:
         if not config_file.is_file():
             if out.children():
                 raise EvaluationError(
-                    f"{out} exists and is not a results folder; pass --overwrite to replace it"
+                    f"{out} exists and is not a results folder; choose another output folder"
                 )
         elif not _same_configuration(read_json(config_file), cfg):
             raise EvaluationError(

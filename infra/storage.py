@@ -12,11 +12,16 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import fsspec
 from fsspec.implementations.local import LocalFileSystem
+
+
+class LocationError(ValueError):
+    """A URL no installed fsspec filesystem can open; one sentence."""
 
 
 @dataclass(frozen=True)
@@ -39,7 +44,11 @@ class Location:
         text = os.fspath(where)
         if "://" not in text:
             return cls(LocalFileSystem(auto_mkdir=True), str(Path(text).absolute()))
-        fs, path = fsspec.core.url_to_fs(text)
+        try:
+            fs, path = fsspec.core.url_to_fs(text)
+        except (ImportError, ValueError) as exc:  # an unknown protocol, or its package missing
+            reason = " ".join(str(exc).split()).rstrip(".")
+            raise LocationError(f"cannot open {text}: {reason}") from None
         if isinstance(fs, LocalFileSystem):
             fs = LocalFileSystem(auto_mkdir=True)
         return cls(fs, path.rstrip("/"))
@@ -132,3 +141,58 @@ class Location:
         if self.is_local:
             return LocalStore(self.path, read_only=read_only)
         return FsspecStore.from_url(str(self), read_only=read_only)
+
+
+def _comparable(loc: Location) -> str:
+    """The path of ``loc`` as :func:`overlap` compares it: symlinks resolved where local."""
+    path = os.path.realpath(loc.path) if loc.is_local else loc.path
+    return path.rstrip("/") + "/"
+
+
+def overlap(a: Location, b: Location) -> str | None:
+    """How folder ``a`` overlaps ``b``: ``"is"`` (the same), ``"holds"`` (``b`` lies inside
+    ``a``), ``"lies inside"`` (``a`` lies inside ``b``), or None. Locations on filesystems of
+    different protocols never overlap."""
+    if a.fs.protocol != b.fs.protocol:
+        return None
+    pa, pb = _comparable(a), _comparable(b)
+    if pa == pb:
+        return "is"
+    if pb.startswith(pa):
+        return "holds"
+    if pa.startswith(pb):
+        return "lies inside"
+    return None
+
+
+def output_problem(
+    out: Location,
+    inputs: Mapping[str, Location],
+    overwrite: bool,
+    kind: str,
+    is_kind: Callable[[Location], bool],
+) -> str | None:
+    """Why ``out`` may not be written, or None: one sentence for the user.
+
+    Args:
+        out: the folder a command is about to write (and, with ``overwrite``, remove first).
+        inputs: what the command reads, by name ("the store", "the predictions folder"): an
+            output that is one of them, holds one or lies inside one is refused, with or without
+            ``overwrite``.
+        overwrite: whether ``out`` would be removed first: then only an empty folder or a
+            folder that ``is_kind`` recognises (a results folder, a store) may be there, so
+            that a mistyped ``--out`` cannot delete someone's other files.
+        kind: what ``is_kind`` recognises, for the sentence ("results folder", "ppfbench store").
+    """
+    for name, where in inputs.items():
+        how = overlap(out, where)
+        if how is not None:
+            return f"the output {out} {how} {name} {where}; choose another output folder"
+    if out.is_file():
+        return f"{out} is a file, not a folder; choose another output folder"
+    if overwrite and out.is_dir() and out.children() and not is_kind(out):
+        return (
+            f"{out} is not a {kind}, and --overwrite replaces only a {kind}: remove it yourself "
+            "or choose another output folder"
+        )
+    return None

@@ -1065,8 +1065,13 @@ def main() -> None:
     with the driver)."""
     keep_freed_memory()  # the serial runs of this process reuse their image-sized temporaries
     signal.signal(signal.SIGINT, _on_interrupt)
+    from infra.storage import LocationError
+
     try:
         app()
+    except LocationError as exc:  # a URL option of any command
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
     except (_Interrupted, KeyboardInterrupt):
         typer.echo("interrupted; run the same command again to resume", err=True)
         sys.exit(130)

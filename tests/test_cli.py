@@ -76,6 +76,18 @@ def test_console_script_exits_2_with_one_line(tmp_path):
     assert proc.stderr.strip().count("\n") == 0 and "does not exist" in proc.stderr
 
 
+def test_a_url_no_filesystem_can_open_is_one_line():
+    url = "nosuchprotocol://x.zarr"  # a protocol fsspec does not know (s3:// without s3fs alike)
+    proc = subprocess.run(
+        [sys.executable, "-m", "ppfbench.cli", "validate", url],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().count("\n") == 0 and f"cannot open {url}" in proc.stderr
+
+
 def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store, tmp_path):
     import shutil
 

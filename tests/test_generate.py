@@ -117,6 +117,15 @@ def test_existing_store_is_not_replaced_without_overwrite(tmp_path):
     assert open_store(out).attrs["seed"] == 5
 
 
+def test_overwrite_replaces_only_a_store(tmp_path):
+    out = tmp_path / "notes"
+    out.mkdir()
+    (out / "mine.txt").write_text("not a store")
+    with pytest.raises(GenerationError, match="replaces only a ppfbench store"):
+        generate(_small_cfg(), out, overwrite=True)
+    assert [p.name for p in out.iterdir()] == ["mine.txt"]
+
+
 def test_bad_requests_write_nothing(tmp_path):
     with pytest.raises(GenerationError, match="unknown category 'toaster'; known: laptop"):
         generate(_small_cfg(categories=("toaster",)), tmp_path / "x.zarr")
@@ -133,7 +142,7 @@ def test_bad_requests_write_nothing(tmp_path):
             tmp_path / "y.zarr",
         )
     (tmp_path / "file").write_text("x")
-    with pytest.raises(GenerationError, match="not a ppfbench store"):
+    with pytest.raises(GenerationError, match="is a file, not a folder"):
         generate(_small_cfg(), tmp_path / "file")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 

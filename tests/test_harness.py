@@ -308,3 +308,39 @@ def test_privileged_controls_reach_only_the_tracker_that_declares_them(tmp_path)
     result = run_episode(make_tracker("test-spy-canonical"), open_store(old), vid)
     assert "no canonical part points" in result.failure and result.failed_at == 1
     assert result.handed_out == {"keyframe_reset"}
+
+
+def _digest(folder) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_an_output_over_an_input_or_over_other_files_is_refused_and_nothing_is_removed(
+    tiny_store, tmp_path
+):
+    import shutil
+
+    from harness.blind import score_predictions
+
+    store = tmp_path / "data" / "s.zarr"
+    shutil.copytree(tiny_store, store)
+    notes = tmp_path / "notes"
+    notes.mkdir()
+    (notes / "mine.txt").write_text("not results")
+    predictions = tmp_path / "predictions"
+    (predictions / "static").mkdir(parents=True)
+    (predictions / "static" / "note.txt").write_text("a prediction would be here")
+    before = _digest(tmp_path)
+    cfg = EvalConfig(store=str(store), methods=("static",))
+    for out, words in [
+        (store, "is the store"),
+        (store.parent, "holds the store"),
+        (store / "results", "lies inside the store"),
+        (notes, "not a results folder, and --overwrite replaces only a results folder"),
+    ]:
+        with pytest.raises(EvaluationError, match=words):
+            evaluate(cfg, out, overwrite=True)
+    with pytest.raises(EvaluationError, match="is the predictions folder"):
+        score_predictions(store, predictions, predictions, overwrite=True)
+    assert _digest(tmp_path) == before
+    evaluate(cfg, tmp_path / "res")  # a results folder may be replaced
+    evaluate(dataclasses.replace(cfg, frame_stride=2), tmp_path / "res", overwrite=True)

@@ -378,6 +378,21 @@ def test_bad_input_is_refused_and_nothing_is_written(reart_root, tmp_path, case,
     assert not out.exists() and not list(tmp_path.glob(".out.zarr*"))
 
 
+def test_overwrite_never_replaces_the_input_or_other_files(reart_root, tmp_path):
+    before = sorted(p.relative_to(reart_root) for p in reart_root.rglob("*"))
+    with pytest.raises(ReartImportError, match="is the input"):
+        import_reart(reart_root, reart_root, n_points=64, overwrite=True)
+    with pytest.raises(ReartImportError, match="lies inside the input"):
+        import_reart(reart_root, reart_root / "out.zarr", n_points=64, overwrite=True)
+    assert sorted(p.relative_to(reart_root) for p in reart_root.rglob("*")) == before
+    notes = tmp_path / "notes"
+    notes.mkdir()
+    (notes / "mine.txt").write_text("not a store")
+    with pytest.raises(ReartImportError, match="replaces only a ppfbench store"):
+        import_reart(reart_root, notes, n_points=64, overwrite=True)
+    assert [p.name for p in notes.iterdir()] == ["mine.txt"]
+
+
 def test_existing_store_needs_overwrite(reart_root, tmp_path):
     out = tmp_path / "out.zarr"
     out.mkdir()

@@ -101,3 +101,17 @@ def test_a_lock_at_a_url_refuses_a_second_driver(memory_url):
     generate(_cfg(), url)
     assert not lock.exists()
     open_store(url)
+
+
+def test_overlap_says_how_two_folders_nest(tmp_path):
+    from infra.storage import overlap
+
+    a, b = Location.of(tmp_path / "a"), Location.of(tmp_path / "a" / "b")
+    assert overlap(a, a) == "is"
+    assert overlap(a, b) == "holds"
+    assert overlap(b, a) == "lies inside"
+    assert overlap(a, Location.of(tmp_path / "ab")) is None  # a name that merely begins alike
+    (tmp_path / "a").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "a")
+    assert overlap(Location.of(tmp_path / "link"), a) == "is"
+    assert overlap(Location.of("memory://x/a"), a) is None  # another filesystem
