@@ -5,6 +5,7 @@ figures they were chosen on) and the ``NAME=VALUE`` overrides of ``evaluate --se
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping
@@ -271,6 +272,8 @@ def _set_field(config: Any, path: list[str], value: Any, name: str) -> Any:
     elif kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"{name} takes a number, not {value!r}")
+        if not math.isfinite(value):  # NaN and infinity: no setting means them (nor JSON)
+            raise ValueError(f"{name} takes a finite number, not {value!r}")
         value = float(value)
     elif typing.get_origin(kind) is tuple:
         if not isinstance(value, (list, tuple)):

@@ -270,3 +270,6 @@ def test_settings_by_dotted_name_take_every_field_and_refuse_the_wrong_kind() ->
         base.with_settings({"level_root": "sometimes"})
     with pytest.raises(ValueError, match="takes a whole number"):
         base.with_settings({"refine.iterations": 2.5})
+    for value in (float("nan"), float("inf")):  # what json.loads makes of NaN and Infinity
+        with pytest.raises(ValueError, match="velocity takes a finite number"):
+            base.with_settings({"velocity": value})
