@@ -212,6 +212,8 @@ def generate_pm_videos(
     overrides: dict = {"seed": seed, "renderer": renderer}
     if categories:
         overrides["categories"] = _names(categories)
+    if partnet_root is None and (category is not None or ids is not None):
+        fail("--category and --ids choose --partnet-root models; give --partnet-root too")
     if partnet_root is not None:
         if category is None:
             fail("with --partnet-root give --category")
@@ -369,8 +371,18 @@ def generate_robotarm_videos(
         overrides["package_path"] = tuple(
             _absolute(p) for p in (package_path or "").split(":") if p.strip()
         )
-    elif package_path is not None:
-        fail("--package-path goes with --urdf")
+    else:
+        given = [
+            name
+            for name, value in (
+                ("--package-path", package_path),
+                ("--merge-joints", merge_joints),
+                ("--category", category),
+            )
+            if value is not None
+        ]
+        if given:
+            fail(f"{' and '.join(given)} {'go' if len(given) > 1 else 'goes'} with --urdf")
     _run_generation(
         "robotarm_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )

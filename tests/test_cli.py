@@ -62,6 +62,9 @@ def test_generate_refuses_unknown_category_and_bad_paths(tmp_path):
         ],
     )
     assert result.exit_code == 2 and "has no mobility.urdf" in result.output
+    for wrong in (["--category", "laptop"], ["--ids", "42"]):  # a --partnet-root option alone
+        result = runner.invoke(app, ["generate", "pm-videos", "--out", str(out), *wrong])
+        assert result.exit_code == 2 and "give --partnet-root too" in result.output
     assert not out.exists()
 
 

@@ -78,3 +78,10 @@ def test_generate_robotarm_videos_from_a_ros_package(workspace, tmp_path):
         ["generate", "robotarm-videos", "--out", str(tmp_path / "p"), "--package-path", str(src)],
     )
     assert wrong.exit_code == 2 and "--package-path goes with --urdf" in wrong.output
+    wrong = runner.invoke(
+        app,
+        ["generate", "robotarm-videos", "--out", str(tmp_path / "p"), "--category", "x"]
+        + ["--merge-joints", "finger"],
+    )
+    assert wrong.exit_code == 2 and "--merge-joints and --category go with --urdf" in wrong.output
+    assert not (tmp_path / "p").exists()
