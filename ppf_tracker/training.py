@@ -605,6 +605,7 @@ def validate_checkpoints(
             category or parts, or the store has no validation frames (one sentence).
     """
     dataset = store.attrs["dataset"]
+    _category_videos(store, category, "train")  # a category the store lacks, before any file
     checkpoints = []
     for path in paths:
         try:

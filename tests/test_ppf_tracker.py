@@ -134,6 +134,7 @@ def test_validate_checkpoint_refuses_another_category_s_network(tiny_store, chec
         (["--category", "laptop", "--checkpoints", "none.pt"], "no PPF-Tracker checkpoint"),
         (["--category", "laptop", "--checkpoints", str(laptop), "--source", "store"], "no held"),
         (["--category", "laptop", "--source", "cache"], "unknown --source"),
+        (["--category", "toaster"], "no training videos of 'toaster'; it has drawer, laptop"),
     ):
         result = CliRunner().invoke(app, [*args, *extra])
         assert result.exit_code == 2 and message in result.output, result.output
