@@ -242,6 +242,8 @@ def _settings(text: str) -> dict:
             value = json.loads(raw)
         except json.JSONDecodeError:
             value = raw.strip()
+        if name.strip() in chosen:
+            fail(f"--settings: {name.strip()} is given twice")
         chosen[name.strip()] = value
     try:
         TrackerConfig().with_settings(chosen)

@@ -212,6 +212,7 @@ def test_evaluate_settings_reach_ppf_tracker_and_compare_reads_the_change(
         ("refine.iteration=1", "no PPF-Tracker setting 'refine.iteration'"),
         ("refine.iterations=1.5", "takes a whole number"),
         ("velocity", "is not NAME=VALUE"),
+        ("velocity=0.5,velocity=0.7", "velocity is given twice"),
     ):
         result = runner.invoke(app, [*base, "--out", str(tmp_path / "x"), "--settings", bad])
         assert result.exit_code == 2 and said in result.output, result.output
