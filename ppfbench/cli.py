@@ -409,7 +409,22 @@ def import_reart_command(
         result = import_reart(root, out, n_points=n_points, seed=seed, overwrite=overwrite)
     except (ReartImportError, ValueError) as exc:
         fail(str(exc))
-    typer.echo(f"{out}: {result}")
+    typer.echo(
+        f"{out}: {len(result['videos'])} videos, {result['frames']} frames "
+        f"({len(result['skipped'])} folders without annotations skipped; "
+        f"{result['depth_beyond_range_px']} depth pixels beyond the store's range kept as 0)"
+    )
+    for video, checks in result["joint_checks"].items():
+        for c in checks:
+            if "axis_deviation_deg" in c:
+                offset = c.get("axis_point_offset_m")
+                at = "" if offset is None else f", axis point off by {offset * 100:.1f} cm"
+                measured = f"axis {c['axis_deviation_deg']:.1f} deg from the links' motion{at}"
+            elif c["type"] == "fixed":
+                measured = "holds its links rigid"
+            else:
+                measured = "moved too little to check its axis"
+            typer.echo(f"  {video}: {c['type']} joint {c['joint']}: {measured}")
 
 
 @app.command()

@@ -400,3 +400,18 @@ def test_existing_store_needs_overwrite(reart_root, tmp_path):
         import_reart(reart_root, out, n_points=64)
     import_reart(reart_root, out, n_points=64, overwrite=True)
     assert open_store(out).video_ids == ["box-seq_a-00", "box-seq_b-00"]
+
+
+def test_the_command_reports_videos_frames_and_joint_checks_in_words(reart_root, tmp_path):
+    from typer.testing import CliRunner
+
+    from ppfbench.cli import app
+
+    out = tmp_path / "out.zarr"
+    result = CliRunner().invoke(
+        app, ["import", "reart", "--root", str(reart_root), "--out", str(out), "--n-points", "64"]
+    )
+    assert result.exit_code == 0, result.output
+    lines = result.output.strip().splitlines()
+    assert lines[0].startswith(f"{out}: 2 videos, ") and "{" not in result.output
+    assert all(" joint " in line for line in lines[1:]) and len(lines) > 1
