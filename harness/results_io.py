@@ -1,19 +1,31 @@
 """Reading and writing the files of a results folder (docs/RESULTS.md), on a local path or an
 fsspec URL alike. Every write is whole: a temporary name then a rename locally, a single put on
-object storage."""
+object storage. A file that is there but cannot be parsed is a :class:`ResultsFileError` naming
+it (a missing one is the filesystem's ``FileNotFoundError``)."""
 
 from __future__ import annotations
 
 import io
 import json
 import os
+import zipfile
+import zlib
 
 import numpy as np
 import pandas as pd
+from pyarrow import ArrowException
 
 from infra.storage import Location
 
 Where = str | os.PathLike | Location
+
+
+class ResultsFileError(ValueError):
+    """A results file that is there but cannot be read; the message is one sentence naming it."""
+
+
+def _unreadable(where: Location, kind: str) -> ResultsFileError:
+    return ResultsFileError(f"{where} is not a readable {kind} file")
 
 
 def method_slug(method: str) -> str:
@@ -43,17 +55,63 @@ def write_csv(where: Where, frame: pd.DataFrame) -> None:
 
 
 def read_json(where: Where) -> dict:
-    return json.loads(Location.of(where).read_text())
+    """A JSON object file.
+
+    Raises:
+        ResultsFileError: the file is not JSON, or holds something else than an object.
+    """
+    loc = Location.of(where)
+    raw = loc.read_bytes()
+    try:
+        data = json.loads(raw.decode())
+    except ValueError:  # not UTF-8, or not JSON
+        raise _unreadable(loc, "JSON") from None
+    if not isinstance(data, dict):
+        raise ResultsFileError(f"{loc} holds no JSON object")
+    return data
 
 
 def read_parquet(where: Where) -> pd.DataFrame:
-    return pd.read_parquet(io.BytesIO(Location.of(where).read_bytes()))
+    """A parquet file as a frame.
+
+    Raises:
+        ResultsFileError: the file is not parquet (or is cut short).
+    """
+    loc = Location.of(where)
+    raw = loc.read_bytes()
+    try:
+        return pd.read_parquet(io.BytesIO(raw))
+    except (ArrowException, ValueError, OSError):  # pyarrow's errors, as its readers raise them
+        raise _unreadable(loc, "parquet") from None
 
 
 def read_csv(where: Where) -> pd.DataFrame:
-    return pd.read_csv(io.BytesIO(Location.of(where).read_bytes()))
+    """A CSV file with a header row as a frame.
+
+    Raises:
+        ResultsFileError: an empty file, or one that is not CSV text.
+    """
+    loc = Location.of(where)
+    raw = loc.read_bytes()
+    try:
+        return pd.read_csv(io.BytesIO(raw))
+    except ValueError:  # pandas' EmptyDataError and ParserError, or not UTF-8
+        raise _unreadable(loc, "CSV") from None
 
 
 def read_npz(where: Where) -> dict[str, np.ndarray]:
-    with np.load(io.BytesIO(Location.of(where).read_bytes())) as data:
-        return {k: data[k] for k in data.files}
+    """The arrays of an ``.npz`` file (plain arrays only: pickled objects are not loaded).
+
+    Raises:
+        ResultsFileError: not a zip archive of ``.npy`` arrays, one cut short, or one holding
+            pickled objects.
+    """
+    loc = Location.of(where)
+    raw = loc.read_bytes()
+    if not raw.startswith(b"PK"):  # numpy would take any other bytes for a pickle
+        raise _unreadable(loc, "npz")
+    try:
+        with np.load(io.BytesIO(raw)) as data:
+            return {k: data[k] for k in data.files}
+    except (zipfile.BadZipFile, zlib.error, ValueError, OSError, EOFError):
+        raise _unreadable(loc, "npz") from None

@@ -217,6 +217,28 @@ def test_results_resume_and_refuse_another_configuration(tiny_store, tmp_path):
     assert sorted(rows["frame"].unique()) == [2, 4]
 
 
+def test_a_resume_names_the_results_file_it_cannot_read(tiny_store, tmp_path):
+    """A damaged per-video file or config.json is named in the refusal (not pyarrow's
+    '<Buffer>' or json's bare 'Expecting value'); restored, the folder resumes."""
+    import re
+
+    out = tmp_path / "res"
+    cfg = EvalConfig(store=str(tiny_store), methods=("static",))
+    evaluate(cfg, out)
+    vid = sorted((out / "videos" / "static").glob("*.json"))[0].stem
+    for path, kind in (
+        (out / "videos" / "static" / f"{vid}.json", "JSON"),
+        (out / "videos" / "static" / f"{vid}.parquet", "parquet"),
+        (out / "config.json", "JSON"),
+    ):
+        whole = path.read_bytes()
+        path.write_bytes(whole[:5])
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))} is not a readable {kind}"):
+            evaluate(cfg, out)
+        path.write_bytes(whole)
+    evaluate(cfg, out)
+
+
 def test_categories_choose_the_videos_and_the_summary(tiny_store, tmp_path):
     out = tmp_path / "res"
     cfg = EvalConfig(store=str(tiny_store), methods=("static",), categories=("drawer",))
