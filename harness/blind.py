@@ -21,8 +21,22 @@ import zarr
 
 from datasets.store import Store, StoreError, open_store
 from harness.episode import EpisodeResult, InvalidOutput, check_estimates, initial_state
-from harness.results_io import method_slug, read_npz, write_json, write_npz, write_parquet
-from harness.runner import EvalConfig, EvalJob, EvaluationError, finalise, prepare_out
+from harness.results_io import (
+    ResultsFileError,
+    method_slug,
+    read_npz,
+    write_json,
+    write_npz,
+    write_parquet,
+)
+from harness.runner import (
+    EvalConfig,
+    EvalJob,
+    EvaluationError,
+    checked_videos,
+    finalise,
+    prepare_out,
+)
 from harness.scoring import score_episode
 from infra.lock import LockedError, exclusive
 from infra.storage import Location
@@ -92,10 +106,23 @@ def export_observations(store_path: str | os.PathLike, split: str, out: str | os
     return len(videos)
 
 
-def _predicted(store: Store, vid: str, pred: dict | None, frame_stride: int) -> EpisodeResult:
-    """An EpisodeResult from one video's predictions (``None``: no file), checked as a tracker's
-    answers are; from an invalid frame on, the last valid answer is held and the video failed
-    (PROTOCOL.md "Failures")."""
+def _read_predictions(path: Path) -> tuple[dict | None, str | None]:
+    """One video's prediction arrays, or ``None`` and why there are none: no file, or a file
+    that is not an ``.npz`` of plain arrays (cut short, not a zip, pickled objects)."""
+    if not path.is_file():
+        return None, "no prediction file"
+    try:
+        return read_npz(path), None
+    except ResultsFileError:  # named, not with this machine's path (failures.csv is shown)
+        return None, f"{path.name} is not a readable npz file"
+
+
+def _predicted(
+    store: Store, vid: str, pred: dict | None, frame_stride: int, missing: str | None = None
+) -> EpisodeResult:
+    """An EpisodeResult from one video's predictions (``None``: none, for the reason
+    ``missing``), checked as a tracker's answers are; from an invalid frame on, the last valid
+    answer is held and the video failed (PROTOCOL.md "Failures")."""
     meta = store.video(vid)
     init = initial_state(store, vid)
     frames = np.arange(0, meta.n_frames, frame_stride, dtype=np.int64)
@@ -104,7 +131,7 @@ def _predicted(store: Store, vid: str, pred: dict | None, frame_stride: int) -> 
     poses[:], extents[:] = init.poses, init.extents
     failed_at, failure = None, None
     if pred is None:
-        failed_at, failure = 1, "no prediction file"
+        failed_at, failure = 1, missing or "no prediction file"
     elif any(key not in pred for key in ("frames", "poses", "extents")):
         failed_at, failure = 1, "the predictions lack frames, poses or extents"
     elif not np.array_equal(np.asarray(pred["frames"]), frames):
@@ -134,11 +161,14 @@ def score_predictions(
 ) -> None:
     """Score ``predictions/<method_slug>/<video>.npz`` for every method folder found.
 
-    A video without a prediction file is a failed video (its initial state held, every part
-    lost), as in ``evaluate``.
+    A video without a readable prediction file is a failed video (its initial state held,
+    every part lost), as in ``evaluate``. The request is checked, and every prediction read
+    and checked, before anything is written; a folder this call made is removed again if it
+    fails.
 
     Raises:
-        EvaluationError: a store or predictions folder that cannot be used.
+        EvaluationError: a store or predictions folder that cannot be used, an unknown split
+            or one without videos, a stride below 1.
     """
     try:
         store = open_store(store_path)
@@ -148,13 +178,13 @@ def score_predictions(
     methods = sorted(p.name for p in pred_dir.iterdir() if p.is_dir()) if pred_dir.is_dir() else []
     if not methods:
         raise EvaluationError(f"{predictions} holds no method folder (METHOD/VIDEO.npz)")
-    videos = [v.video_id for v in store.videos(split=split)]
     cfg = EvalConfig(
         store=str(Location.of(store_path)),
         methods=tuple(m.replace("__", "/") for m in methods),
         split=split,
         frame_stride=frame_stride,
     )
+    videos = [v.video_id for v in checked_videos(store, cfg)]
     out = Location.of(out)
     try:
         with exclusive(out, "scoring"):
@@ -164,38 +194,47 @@ def score_predictions(
 
 
 def _score_locked(store, cfg, pred_dir, videos, out, overwrite) -> None:
-    prepare_out(out, cfg, overwrite)
-    frame_stride = cfg.frame_stride
     start = time.monotonic()
-    jobs = []
+    results = {}  # every prediction read and checked before the folder is touched
     for method in cfg.methods:
         for vid in videos:
-            job = EvalJob(cfg.store, vid, method, str(out), frame_stride)
-            jobs.append(job)
-            base = out / "videos" / method_slug(method)
-            path = pred_dir / method_slug(method) / f"{vid}.npz"
-            try:
-                pred = read_npz(path) if path.is_file() else None
-            except (OSError, ValueError) as exc:  # not an npz, or one holding pickled objects
-                raise EvaluationError(f"{path} cannot be read as predictions ({exc})") from None
-            result = _predicted(store, vid, pred, frame_stride)
-            write_npz(
-                base / f"{vid}.npz",
-                frames=result.frames,
-                poses=result.poses,
-                extents=result.extents,
-                step_ns=result.step_ns,
-            )
-            write_parquet(base / f"{vid}.parquet", score_episode(store, vid, method, False, result))
-            status = {
-                "status": "ok" if result.failure is None else "failed",
-                "method": method,
-                "video": vid,
-                "privileged": False,
-                "reset_ms": 0.0,
-            }
-            if result.failure is not None:
-                status["reason"] = result.failure
-                status["failed_at_frame"] = int(result.frames[result.failed_at])
-            write_json(base / f"{vid}.json", status)
-    finalise(out, cfg, jobs, 1, "ppfbench score", {"wall_s": round(time.monotonic() - start, 1)})
+            pred, missing = _read_predictions(pred_dir / method_slug(method) / f"{vid}.npz")
+            results[method, vid] = _predicted(store, vid, pred, cfg.frame_stride, missing)
+    made = not out.exists()
+    try:
+        prepare_out(out, cfg, overwrite)
+        jobs = [_write_scored(store, cfg, out, m, vid, r) for (m, vid), r in results.items()]
+        wall = {"wall_s": round(time.monotonic() - start, 1)}
+        finalise(out, cfg, jobs, 1, "ppfbench score", wall)
+    except BaseException:
+        if made:  # no half-written folder of this call's left behind
+            out.remove()
+        raise
+
+
+def _write_scored(
+    store: Store, cfg: EvalConfig, out: Location, method: str, vid: str, result: EpisodeResult
+) -> EvalJob:
+    """Write one video's files of a results folder (``videos/<method_slug>/<video>.*``) as an
+    evaluation job would; return that job."""
+    base = out / "videos" / method_slug(method)
+    write_npz(
+        base / f"{vid}.npz",
+        frames=result.frames,
+        poses=result.poses,
+        extents=result.extents,
+        step_ns=result.step_ns,
+    )
+    write_parquet(base / f"{vid}.parquet", score_episode(store, vid, method, False, result))
+    status = {
+        "status": "ok" if result.failure is None else "failed",
+        "method": method,
+        "video": vid,
+        "privileged": False,
+        "reset_ms": 0.0,
+    }
+    if result.failure is not None:
+        status["reason"] = result.failure
+        status["failed_at_frame"] = int(result.frames[result.failed_at])
+    write_json(base / f"{vid}.json", status)
+    return EvalJob(cfg.store, vid, method, str(out), cfg.frame_stride)

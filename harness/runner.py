@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from datasets.store import StoreError, open_store
+from datasets.store import Store, StoreError, open_store
 from datasets.video_meta import VideoMeta
 from harness.episode import run_episode
 from harness.results_io import (
@@ -206,21 +206,7 @@ def check_request(cfg: EvalConfig) -> list[str]:
     unused = set(cfg.method_options) - set(cfg.methods)
     if unused:
         raise EvaluationError(f"options for a method not evaluated: {', '.join(sorted(unused))}")
-    if cfg.split not in SPLITS:
-        raise EvaluationError(f"unknown split {cfg.split!r}; known: {', '.join(SPLITS)}")
-    if cfg.frame_stride < 1:
-        raise EvaluationError("--frame-stride must be at least 1")
-    metas = store.videos(split=cfg.split)
-    if not metas:
-        raise EvaluationError(f"{cfg.store} has no {cfg.split} videos")
-    present = sorted({v.category for v in metas})
-    missing = sorted(set(cfg.categories) - set(present))
-    if missing:
-        raise EvaluationError(
-            f"{cfg.store}'s {cfg.split} split has no {', '.join(missing)} videos; "
-            f"its categories: {', '.join(present)}"
-        )
-    metas = selected_videos(metas, cfg)
+    metas = checked_videos(store, cfg)
     parts: dict[str, tuple[str, ...]] = {}
     for v in metas:  # every part name of the category's videos, in first-seen order
         parts[v.category] = tuple(dict.fromkeys((*parts.get(v.category, ()), *v.parts)))
@@ -237,6 +223,31 @@ def check_request(cfg: EvalConfig) -> list[str]:
             except ValueError as exc:
                 raise EvaluationError(f"{method}: {exc}") from None
     return [v.video_id for v in metas]
+
+
+def checked_videos(store: Store, cfg: EvalConfig) -> list[VideoMeta]:
+    """The videos of ``store`` that ``cfg`` scores (its split's, of its categories), once its
+    split, frame stride and categories are checked.
+
+    Raises:
+        EvaluationError: an unknown split, a stride below 1, a split without videos, or a
+            category the split has no video of.
+    """
+    if cfg.split not in SPLITS:
+        raise EvaluationError(f"unknown split {cfg.split!r}; known: {', '.join(SPLITS)}")
+    if cfg.frame_stride < 1:
+        raise EvaluationError("--frame-stride must be at least 1")
+    metas = store.videos(split=cfg.split)
+    if not metas:
+        raise EvaluationError(f"{cfg.store} has no {cfg.split} videos")
+    present = sorted({v.category for v in metas})
+    missing = sorted(set(cfg.categories) - set(present))
+    if missing:
+        raise EvaluationError(
+            f"{cfg.store}'s {cfg.split} split has no {', '.join(missing)} videos; "
+            f"its categories: {', '.join(present)}"
+        )
+    return selected_videos(metas, cfg)
 
 
 def selected_videos(metas: list[VideoMeta], cfg: EvalConfig) -> list[VideoMeta]:

@@ -877,7 +877,7 @@ def score(
 
     try:
         score_predictions(_absolute(data), predictions, out, split, frame_stride, overwrite)
-    except EvaluationError as exc:
+    except (EvaluationError, ValueError) as exc:  # ValueError: a results file of out unreadable
         fail(str(exc))
     typer.echo(f"wrote {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
 

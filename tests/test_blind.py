@@ -86,3 +86,37 @@ def test_an_export_holds_no_ground_truth_and_its_predictions_score_as_evaluate(
         app, ["leaderboard", str(tmp_path / "scored"), "--out", str(tmp_path / "b")]
     )
     assert board.exit_code == 0, board.output
+
+
+def test_score_checks_the_request_before_writing_and_fails_an_unreadable_prediction(
+    tiny_store, tmp_path
+):
+    """A bad stride or split is one sentence, exit status 2, and no results folder (or lock)
+    left; a prediction file cut short or not an npz at all fails its video, as a NaN does."""
+    runner = CliRunner()
+    export = tmp_path / "blind.zarr"
+    res = runner.invoke(app, ["export", "--data", str(tiny_store), "--out", str(export)])
+    assert res.exit_code == 0, res.output
+    root = _hold_predictions(export, tmp_path / "pred")
+    out = tmp_path / "scored"
+    base = ["score", "--data", str(tiny_store), "--predictions", str(tmp_path / "pred")]
+    for extra, said in (
+        (["--frame-stride", "0"], "--frame-stride must be at least 1"),
+        (["--split", "tset"], "unknown split 'tset'; known: train, test"),
+    ):
+        res = runner.invoke(app, [*base, "--out", str(out), *extra])
+        assert res.exit_code == 2 and said in res.output, res.output
+        assert res.output.count("\n") == 1 and "Traceback" not in res.output
+        assert not out.exists() and not list(tmp_path.glob("scored*"))
+
+    cut, text = root.attrs["videos"][:2]
+    held = tmp_path / "pred" / "held"
+    whole = (held / f"{cut}.npz").read_bytes()
+    (held / f"{cut}.npz").write_bytes(whole[: len(whole) // 2])
+    (held / f"{text}.npz").write_text("not an npz")
+    res = runner.invoke(app, [*base, "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    failures = pd.read_csv(out / "failures.csv").set_index("video")["reason"]
+    assert failures[cut] == f"{cut}.npz is not a readable npz file"
+    assert failures[text] == f"{text}.npz is not a readable npz file"
+    assert len(failures) == 2  # the other videos' predictions are scored as they are
