@@ -24,6 +24,7 @@ from harness.episode import EpisodeResult, InvalidOutput, check_estimates, initi
 from harness.results_io import (
     ResultsFileError,
     method_slug,
+    out_folder_problem,
     read_npz,
     write_json,
     write_npz,
@@ -168,7 +169,7 @@ def score_predictions(
 
     Raises:
         EvaluationError: a store or predictions folder that cannot be used, an unknown split
-            or one without videos, a stride below 1.
+            or one without videos, a stride below 1, an ``out`` that cannot be a folder.
     """
     try:
         store = open_store(store_path)
@@ -186,6 +187,9 @@ def score_predictions(
     )
     videos = [v.video_id for v in checked_videos(store, cfg)]
     out = Location.of(out)
+    problem = out_folder_problem(out)
+    if problem:
+        raise EvaluationError(problem)
     try:
         with exclusive(out, "scoring"):
             _score_locked(store, cfg, pred_dir, videos, out, overwrite)

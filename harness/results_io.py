@@ -10,6 +10,7 @@ import json
 import os
 import zipfile
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -26,6 +27,26 @@ class ResultsFileError(ValueError):
 
 def _unreadable(where: Location, kind: str) -> ResultsFileError:
     return ResultsFileError(f"{where} is not a readable {kind} file")
+
+
+def out_folder_problem(where: Where, make_parents: bool = False) -> str | None:
+    """Why no output folder can be made at ``where`` (one sentence), or ``None``.
+
+    A file in its place; on a local path also, with ``make_parents``, a file in place of a
+    folder above it, and without, a parent folder that is not there.
+    """
+    loc = Location.of(where)
+    if loc.exists() and not loc.is_dir():
+        return f"{loc} exists and is not a directory"
+    if not loc.is_local:
+        return None
+    if not make_parents:
+        parent = loc.parent
+        return None if parent.is_dir() else f"cannot write {loc}: {parent} is not a directory"
+    above = next((p for p in Path(loc.path).parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        return f"cannot write {loc}: {above} is not a directory"
+    return None
 
 
 def method_slug(method: str) -> str:

@@ -24,6 +24,7 @@ from datasets.video_meta import VideoMeta
 from harness.episode import run_episode
 from harness.results_io import (
     method_slug,
+    out_folder_problem,
     read_json,
     read_parquet,
     write_csv,
@@ -344,10 +345,9 @@ def evaluate(
     if sandbox and not can:
         raise EvaluationError(f"no sandbox on this machine: {why}")
     sandbox = can if sandbox is None else sandbox
-    if out.exists() and not out.is_dir():
-        raise EvaluationError(f"{out} exists and is not a directory")
-    if out.is_local and not out.parent.is_dir():
-        raise EvaluationError(f"cannot write {out}: {out.parent} is not a directory")
+    problem = out_folder_problem(out)
+    if problem:
+        raise EvaluationError(problem)
     try:
         with exclusive(out, "evaluation"):
             return _evaluate_locked(

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from harness.results_io import read_csv, read_json, read_parquet
+from harness.results_io import out_folder_problem, read_csv, read_json, read_parquet
 from infra.storage import Location
 from leaderboards.assembly import LeaderboardTable
 from leaderboards.means import means_markdown
@@ -251,12 +251,15 @@ def write_leaderboards(
         The written files: tables (.md, .csv, .html each), plots, then index.md.
 
     Raises:
-        ValueError: no folder given, a folder that is not a results folder, or a method on a
-            dataset given twice.
+        ValueError: no folder given, a folder that is not a results folder, a method on a
+            dataset given twice, or an ``out`` that cannot be a folder.
     """
     if not results_dirs:
         raise ValueError("no results folder was given.")
     out = Path(out)
+    problem = out_folder_problem(out, make_parents=True)
+    if problem:
+        raise ValueError(problem)
     summary, per_frame, runs = combine([read_results(d) for d in results_dirs])
     shown = [shown_run(r) for r in runs]
     tables = build_tables(summary, load_reported())

@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from datasets.store import Store, StoreError, open_store
 from geometry.joints import part_joint_groups
-from harness.results_io import method_slug, read_json, read_npz, read_parquet
+from harness.results_io import method_slug, out_folder_problem, read_json, read_npz, read_parquet
 from infra.storage import Location
 from leaderboards.worst_videos import inspected_methods, select_worst, worst_of_each
 
@@ -161,10 +161,13 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
 
     Raises:
         ValueError: the folder is not a results folder, or holds no predictions of the method
-            on the video.
+            on the video; ``out`` cannot be a folder.
     """
     results, out = Location.of(results), Path(out)
     _check_results(results)
+    problem = out_folder_problem(out, make_parents=True)
+    if problem:
+        raise ValueError(problem)
     npz_path = results / "videos" / method_slug(method) / f"{video}.npz"
     if not npz_path.is_file():
         raise ValueError(f"{results} holds no predictions of {method} on {video}")

@@ -97,3 +97,32 @@ def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store,
     assert set(pd.read_parquet(out / "per_frame.parquet")["category"]) == {"laptop"}
     result = runner.invoke(app, [*base, "--out", str(out), "--categories", "chair"])
     assert result.exit_code == 2 and "has no chair videos" in result.output
+
+
+def test_an_out_that_is_a_file_is_refused_by_every_command_that_writes_a_folder(
+    tiny_store, tmp_path
+):
+    results = tmp_path / "res"
+    args = ["evaluate", "--data", str(tiny_store), "--methods", "static", "--workers", "1"]
+    result = runner.invoke(app, [*args, "--out", str(results)])
+    assert result.exit_code == 0, result.output
+    (tmp_path / "pred" / "held").mkdir(parents=True)
+    taken = tmp_path / "notes.txt"
+    taken.write_text("mine\n")
+    for command in (
+        ["score", "--data", str(tiny_store), "--predictions", str(tmp_path / "pred")],
+        ["leaderboard", str(results)],
+        ["inspect", str(results)],
+        args,
+    ):
+        result = runner.invoke(app, [*command, "--out", str(taken)])
+        assert result.exit_code == 2, (command[0], result.output)
+        assert result.output == f"error: {taken} exists and is not a directory\n"
+        result = runner.invoke(app, [*command, "--out", str(taken / "sub")])
+        assert result.exit_code == 2, (command[0], result.output)
+        assert f"{taken} is not a directory" in result.output and "Traceback" not in result.output
+    assert taken.read_text() == "mine\n" and sorted(tmp_path.iterdir()) == [
+        taken,
+        tmp_path / "pred",
+        results,
+    ]

@@ -297,6 +297,16 @@ def test_a_folder_without_summary_is_not_a_results_folder(tmp_path):
         write_leaderboards([tmp_path / "empty"], tmp_path / "lb")
 
 
+def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, tmp_path):
+    taken = tmp_path / "taken.md"
+    taken.write_text("mine")
+    with pytest.raises(ValueError, match="taken.md exists and is not a directory"):
+        write_leaderboards([results_dir], taken)
+    with pytest.raises(ValueError, match="taken.md is not a directory"):
+        write_leaderboards([results_dir], taken / "lb")
+    assert taken.read_text() == "mine"
+
+
 def test_the_same_method_from_two_folders_is_refused(results_dir, tmp_path):
     twin = tmp_path / "twin"
     twin.mkdir()
