@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,6 +57,19 @@ RECORDINGS_HEADING = "## Recordings"
 """The index's last section; :func:`link_recordings` replaces it."""
 
 
+SUMMARY_READ = (
+    "method", "privileged", "dataset", "category", "part", "part_name", "n_videos", "n_failed",
+    "n_frames", "rot_err_deg", "trans_err_m", "iou_3d_pct", "acc_5deg5cm", "lost_any_share",
+    "median_ms",
+)  # fmt: skip
+"""The columns of summary.csv (``harness.summary.SUMMARY_COLUMNS``) the leaderboards read."""
+
+OPTIONAL = ("per_frame.parquet", "run.json")
+"""The files of a results folder that a leaderboard can do without: with only summary.csv a
+folder's methods get their table rows, and no plots or intervals (per_frame.parquet) and no
+store or provenance in the notes (run.json)."""
+
+
 @dataclass(frozen=True)
 class Results:
     """One results folder, read.
@@ -66,12 +79,14 @@ class Results:
         summary: summary.csv.
         per_frame: per_frame.parquet (empty when absent or when every video failed).
         run: run.json (empty when absent) with ``folder`` added, the path as given.
+        absent: the files of :data:`OPTIONAL` the folder lacks.
     """
 
     folder: Location
     summary: pd.DataFrame
     per_frame: pd.DataFrame
     run: dict
+    absent: tuple[str, ...] = ()
 
 
 def read_results(folder: str | Path | Location) -> Results:
@@ -81,22 +96,32 @@ def read_results(folder: str | Path | Location) -> Results:
     get the dataset of the folder's store, from run.json.
 
     Raises:
-        ValueError: the folder has no summary.csv.
+        ValueError: the folder has no summary.csv, or one without the columns
+            :data:`SUMMARY_READ`; a file of it that cannot be read
+            (:class:`harness.results_io.ResultsFileError`, naming the file).
     """
     folder = Location.of(folder)
     if not (folder / "summary.csv").is_file():
         raise ValueError(f"{folder} is not a results folder: it has no summary.csv.")
     summary = read_csv(folder / "summary.csv")
+    lacking = [c for c in SUMMARY_READ if c not in summary.columns]
+    if lacking:
+        more = f" and {len(lacking) - 3} more" if len(lacking) > 3 else ""
+        raise ValueError(
+            f"{folder / 'summary.csv'} is not a results summary: it has no column "
+            f"{', '.join(lacking[:3])}{more}."
+        )
+    absent = tuple(name for name in OPTIONAL if not (folder / name).is_file())
     pf_path = folder / "per_frame.parquet"
     per_frame = read_parquet(pf_path) if pf_path.is_file() else pd.DataFrame()
     run_path = folder / "run.json"
     run = read_json(run_path) if run_path.is_file() else {}
     run["folder"] = str(folder)
     dataset = run_dataset(run)
-    if dataset and "dataset" in summary:
+    if dataset:
         blank = summary["dataset"].isna() | (summary["dataset"].astype(str).str.strip() == "")
         summary.loc[blank, "dataset"] = dataset
-    return Results(folder=folder, summary=summary, per_frame=per_frame, run=run)
+    return Results(folder=folder, summary=summary, per_frame=per_frame, run=run, absent=absent)
 
 
 def combine(results: Sequence[Results]) -> tuple[pd.DataFrame, pd.DataFrame, list[dict]]:
@@ -237,22 +262,26 @@ def write_leaderboards(
     out: Path,
     recordings: Sequence[Path] = (),
     executor: Executor | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> list[Path]:
     """Write every table and plot of the given results folders under ``out``.
 
     Args:
         results_dirs: results folders (``ppfbench evaluate --out``); one method on one dataset
-            may come from one folder only.
+            may come from one folder only. A folder with only summary.csv is read as
+            :data:`OPTIONAL` says.
         out: the leaderboard folder (made if missing; files in it are replaced).
         recordings: ``.rrd`` files to link from the index (see :func:`link_recordings`).
         executor: draws the plots (``None``: in this process).
+        note: told, in one sentence each, what a folder without per_frame.parquet lacks.
 
     Returns:
         The written files: tables (.md, .csv, .html each), plots, then index.md.
 
     Raises:
-        ValueError: no folder given, a folder that is not a results folder, a method on a
-            dataset given twice, or an ``out`` that cannot be a folder.
+        ValueError: no folder given, a folder that is not a results folder (or a file of it
+            that cannot be read), a method on a dataset given twice, or an ``out`` that cannot
+            be a folder.
     """
     if not results_dirs:
         raise ValueError("no results folder was given.")
@@ -260,7 +289,11 @@ def write_leaderboards(
     problem = out_folder_problem(out, make_parents=True)
     if problem:
         raise ValueError(problem)
-    summary, per_frame, runs = combine([read_results(d) for d in results_dirs])
+    read = [read_results(d) for d in results_dirs]
+    for r in read:
+        if note is not None and "per_frame.parquet" in r.absent:
+            note(f"{r.folder} has no per_frame.parquet: its methods get no plots or intervals")
+    summary, per_frame, runs = combine(read)
     shown = [shown_run(r) for r in runs]
     tables = build_tables(summary, load_reported())
     out.mkdir(parents=True, exist_ok=True)

@@ -894,7 +894,9 @@ def leaderboard(
     from leaderboards.build import write_leaderboards
 
     try:
-        written = write_leaderboards(list(results), out)
+        written = write_leaderboards(
+            list(results), out, note=lambda text: typer.echo(f"note: {text}", err=True)
+        )
     except (ValueError, FileNotFoundError) as exc:
         fail(str(exc))
     for path in written:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -297,6 +298,22 @@ def test_a_folder_without_summary_is_not_a_results_folder(tmp_path):
         write_leaderboards([tmp_path / "empty"], tmp_path / "lb")
 
 
+@pytest.mark.parametrize(
+    ("name", "content", "said"),
+    [
+        ("summary.csv", "x,y\n1,2\n", "summary.csv is not a results summary: it has no column"),
+        ("summary.csv", "", "summary.csv is not a readable CSV file"),
+        ("per_frame.parquet", "PAR1 cut short", "per_frame.parquet is not a readable parquet file"),
+        ("run.json", "{'config': 1}", "run.json is not a readable JSON file"),
+    ],
+)
+def test_a_damaged_file_is_named_and_nothing_is_written(results_dir, tmp_path, name, content, said):
+    (results_dir / name).write_text(content)
+    with pytest.raises(ValueError, match=f"^{re.escape(str(results_dir / said))}"):
+        write_leaderboards([results_dir], tmp_path / "lb")
+    assert not (tmp_path / "lb").exists()
+
+
 def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, tmp_path):
     taken = tmp_path / "taken.md"
     taken.write_text("mine")
@@ -305,6 +322,19 @@ def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, t
     with pytest.raises(ValueError, match="taken.md is not a directory"):
         write_leaderboards([results_dir], taken / "lb")
     assert taken.read_text() == "mine"
+
+
+def test_a_folder_without_per_frame_rows_gets_its_table_rows_and_a_note(results_dir, tmp_path):
+    """A summary-only folder is read on purpose (its table rows, no plots or intervals), but
+    not in silence."""
+    (results_dir / "per_frame.parquet").unlink()
+    notes: list[str] = []
+    written = write_leaderboards([results_dir], tmp_path / "lb", note=notes.append)
+    assert notes == [
+        f"{results_dir} has no per_frame.parquet: its methods get no plots or intervals"
+    ]
+    assert tmp_path / "lb" / "table1.md" in written
+    assert not [p for p in written if p.suffix == ".png"]
 
 
 def test_the_same_method_from_two_folders_is_refused(results_dir, tmp_path):
