@@ -5,8 +5,10 @@ new checkpoint, another revision of a method): per method present in both folder
 category-parts before and after and the difference with its 95% interval, the videos resampled
 in pairs (:mod:`leaderboards.uncertainty`), and the share of videos with a part lost. Both folders
 must have been made on one store (the same store attributes), so that a video id names the same
-video in both. Several pairs of folders (one pair per store: validation videos drawn with several
-seeds) are pooled: their videos are resampled together, each named by its pair.
+video in both, and score the same frames of the same videos (the same split, frame stride and
+categories: :data:`PAIRED`). Several pairs of folders (one pair per store: validation videos
+drawn with several seeds) are pooled: their videos are resampled together, each named by its
+pair.
 """
 
 from __future__ import annotations
@@ -33,8 +35,64 @@ class CompareError(ValueError):
     """Two results folders that cannot be compared (one sentence for the user)."""
 
 
+PAIRED = {"split": "test", "frame_stride": 1, "categories": []}
+"""The settings of run.json's ``config`` that choose the videos and frames scored, with the
+default of each (``harness.runner.EvalConfig``'s) for a record written before it existed: two
+folders compared must agree on all of them."""
+
+
 def _store_key(run: dict) -> str:
     return json.dumps(run.get("store_attrs") or {}, sort_keys=True, default=str)
+
+
+def _paired_setting(run: dict, name: str):
+    value = (run.get("config") or {}).get(name, PAIRED[name])
+    return list(value) if name == "categories" else value
+
+
+def _shown_setting(name: str, value) -> str:
+    if name == "categories":
+        return ", ".join(value) or "all"
+    return str(value)
+
+
+def _check_pair(before: Results, after: Results) -> None:
+    """Refuse a pair of folders whose videos or frames are not the same ones.
+
+    Raises:
+        CompareError: a folder without run.json or per_frame.parquet, two stores, or another
+            split, frame stride or choice of categories.
+    """
+    for r in (before, after):
+        missing = [name for name in ("run.json", "per_frame.parquet") if name in r.absent]
+        if missing:
+            raise CompareError(
+                f"{r.folder} has no {' and no '.join(missing)}, which a comparison needs."
+            )
+    if _store_key(before.run) != _store_key(after.run):
+        raise CompareError(
+            f"{before.folder} and {after.folder} were made on different stores (their run.json "
+            "store attributes differ), so their videos are not the same videos."
+        )
+    for name in PAIRED:
+        was, now = _paired_setting(before.run, name), _paired_setting(after.run, name)
+        if was != now:
+            raise CompareError(
+                f"{before.folder} and {after.folder} differ in {name.replace('_', ' ')} "
+                f"({_shown_setting(name, was)} and {_shown_setting(name, now)}): a paired "
+                "comparison needs the same videos and frames."
+            )
+    for r in (before, after):
+        if not len(r.per_frame):
+            raise CompareError(f"{r.folder} has no per-frame rows (every video failed?).")
+
+
+def _check_once(folders: Sequence[Results], side: str) -> None:
+    seen = set()
+    for r in folders:
+        if str(r.folder) in seen:
+            raise CompareError(f"{r.folder} is given twice {side}: each folder is pooled once.")
+        seen.add(str(r.folder))
 
 
 def _lost_share(rows: pd.DataFrame) -> float:
@@ -84,27 +142,27 @@ def compare_results(
         rows in both (only those are compared).
 
     Raises:
-        CompareError: unequal lists, a pair of different stores, no per-frame rows, or no
-            method to compare.
+        CompareError: unequal lists, a folder given twice on one side, a pair that does not
+            score the same videos and frames (:func:`_check_pair`), or no method in both.
     """
     befores = [before] if isinstance(before, Results) else list(before)
     afters = [after] if isinstance(after, Results) else list(after)
+    _check_once(befores, "before")
+    _check_once(afters, "after")
     if len(befores) != len(afters) or not befores:
         raise CompareError(
             f"{len(befores)} folder(s) before and {len(afters)} after: give one after for each "
             "before, of the same store"
         )
     for b, a in zip(befores, afters, strict=True):
-        if _store_key(b.run) != _store_key(a.run):
-            raise CompareError(
-                f"{b.folder} and {a.folder} were made on different stores (their run.json "
-                "store attributes differ), so their videos are not the same videos."
-            )
-        if not len(b.per_frame) or not len(a.per_frame):
-            empty = b.folder if not len(b.per_frame) else a.folder
-            raise CompareError(f"{empty} has no per-frame rows (every video failed?).")
+        _check_pair(b, a)
     was_frames, now_frames = _pooled(befores), _pooled(afters)
     common = [m for m in dict.fromkeys(was_frames["method"]) if m in set(now_frames["method"])]
+    if not common:
+        raise CompareError(
+            f"no method is in both {', '.join(str(b.folder) for b in befores)} and "
+            f"{', '.join(str(a.folder) for a in afters)}."
+        )
     wanted = list(methods) or common
     missing = [m for m in wanted if m not in common]
     if missing:

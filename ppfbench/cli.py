@@ -248,9 +248,14 @@ def _settings(text: str) -> dict:
     return chosen
 
 
+def _items(text: str | None) -> tuple[str, ...]:
+    """A comma-separated list as a tuple, blanks dropped, repeats kept."""
+    return tuple(i.strip() for i in (text or "").split(",") if i.strip())
+
+
 def _names(text: str | None) -> tuple[str, ...]:
     """A comma-separated list as a tuple, blanks and repeats dropped (first order kept)."""
-    return tuple(dict.fromkeys(i.strip() for i in (text or "").split(",") if i.strip()))
+    return tuple(dict.fromkeys(_items(text)))
 
 
 def _run_generation(
@@ -930,8 +935,8 @@ def compare(
 
     try:
         table = compare_results(
-            [read_results(f) for f in _names(before)],
-            [read_results(f) for f in _names(after)],
+            [read_results(f) for f in _items(before)],  # a folder given twice is refused
+            [read_results(f) for f in _items(after)],
             _names(methods),
             by_category,
         )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -118,8 +120,9 @@ def test_only_datasets_measured_on_one_store_get_paired_intervals() -> None:
 def test_compare_puts_two_runs_of_one_store_side_by_side_and_refuses_two_stores(
     tiny_store, tmp_path
 ) -> None:
-    """``ppfbench compare``: real evaluate runs of one store (every frame, every second frame);
-    a folder whose run.json names another store is refused in one sentence, exit status 2."""
+    """``ppfbench compare``: real evaluate runs of one store at one stride; a folder whose
+    run.json names another store, a run at another stride, a folder named twice on one side,
+    or one without run.json or per_frame.parquet is refused in one sentence, exit status 2."""
     import json
     import shutil
 
@@ -129,28 +132,43 @@ def test_compare_puts_two_runs_of_one_store_side_by_side_and_refuses_two_stores(
 
     runner = CliRunner()
     folders = {}
-    for stride in (1, 2):
-        out = tmp_path / f"s{stride}"
-        args = ["evaluate", "--data", str(tiny_store), "--methods", "static,icp", "--out", str(out)]
+    for name, methods, stride in (("a", "static,icp", 1), ("b", "icp,static", 1), ("s2", "icp", 2)):
+        out = tmp_path / name
+        args = ["evaluate", "--data", str(tiny_store), "--methods", methods, "--out", str(out)]
         result = runner.invoke(app, [*args, "--frame-stride", str(stride), "--workers", "1"])
         assert result.exit_code == 0, result.output
-        folders[stride] = out
-    result = runner.invoke(app, ["compare", str(folders[1]), str(folders[2])])
+        folders[name] = str(out)
+    result = runner.invoke(app, ["compare", folders["a"], folders["b"]])
     assert result.exit_code == 0, result.output
     lines = {line.split(" | ")[1]: line for line in result.output.splitlines() if "| " in line}
     assert {"static", "icp"} <= set(lines)
     assert " -> " in lines["icp"] and "(" in lines["icp"]
 
+    def refused(*args: str) -> str:
+        result = runner.invoke(app, ["compare", *args])
+        assert result.exit_code == 2, result.output
+        assert result.output.count("\n") == 1 and "Traceback" not in result.output
+        return result.output
+
     other = tmp_path / "other"
-    shutil.copytree(folders[2], other)
+    shutil.copytree(folders["b"], other)
     run = json.loads((other / "run.json").read_text())
     run["store_attrs"]["seed"] = run["store_attrs"].get("seed", 0) + 1
     (other / "run.json").write_text(json.dumps(run))
-    result = runner.invoke(app, ["compare", str(folders[1]), str(other)])
-    assert result.exit_code == 2
-    assert "different stores" in result.output and "Traceback" not in result.output
-    result = runner.invoke(app, ["compare", str(folders[1]), str(folders[2]), "--methods", "x"])
-    assert result.exit_code == 2 and "not in both folders: x" in result.output
+    assert "different stores" in refused(folders["a"], str(other))
+    assert "not in both folders: x" in refused(folders["a"], folders["b"], "--methods", "x")
+    assert refused(folders["a"], folders["s2"]) == (
+        f"error: {folders['a']} and {folders['s2']} differ in frame stride (1 and 2): a paired "
+        "comparison needs the same videos and frames.\n"
+    )
+    twice = f"{folders['a']},{folders['a']}"
+    assert f"{folders['a']} is given twice before" in refused(twice, f"{folders['b']},{other}")
+    (other / "run.json").unlink()
+    assert f"{other} has no run.json, which a comparison needs" in refused(folders["a"], str(other))
+    shutil.copytree(folders["b"], tmp_path / "c")
+    (tmp_path / "c" / "per_frame.parquet").unlink()
+    said = refused(folders["a"], str(tmp_path / "c"))
+    assert f"{tmp_path / 'c'} has no per_frame.parquet, which a comparison needs" in said
 
 
 def test_versus_icp_counts_the_categories_below_beyond_chance() -> None:
@@ -242,6 +260,40 @@ def test_compare_pools_pairs_of_stores_and_keeps_their_videos_apart() -> None:
         compare_results(before, after[::-1])
     with pytest.raises(CompareError, match="one after for each"):
         compare_results(before, after[:1])
+
+
+def test_compare_refuses_pairs_of_other_videos_or_frames_and_no_method_in_common() -> None:
+    """A pair must score the same videos and frames (split, stride, categories, as run.json
+    records them; a key an older record lacks counts as its default), share a method, and a
+    folder is pooled once."""
+    from leaderboards.build import Results
+    from leaderboards.compare import CompareError, compare_results
+
+    rows = _per_frame().assign(lost=False)
+
+    def folder(name: str, method: str = "a", **config) -> Results:
+        run = {"store_attrs": {"dataset": "pm_videos", "seed": 0}, "config": config}
+        mine = rows[rows["method"] == "a"].assign(method=method)
+        return Results(folder=name, summary=pd.DataFrame(), per_frame=mine, run=run)
+
+    old = Results(folder="old", summary=pd.DataFrame(), per_frame=folder("x").per_frame,
+                  run={"store_attrs": {"dataset": "pm_videos", "seed": 0}})  # fmt: skip
+    assert len(compare_results(old, folder("new", split="test", frame_stride=1, categories=[])))
+    for config, said in (
+        ({"frame_stride": 4}, "differ in frame stride (1 and 4)"),
+        ({"split": "train"}, "differ in split (test and train)"),
+        ({"categories": ["laptop"]}, "differ in categories (all and laptop)"),
+    ):
+        with pytest.raises(CompareError, match=re.escape(f"old and new {said}: a paired")):
+            compare_results(old, folder("new", **config))
+    with pytest.raises(CompareError, match="^no method is in both old and new.$"):
+        compare_results(old, folder("new", method="b"))
+    with pytest.raises(CompareError, match="^old is given twice before"):
+        compare_results([old, old], [folder("new"), folder("newer")])
+    bare = Results(folder="bare", summary=pd.DataFrame(), per_frame=pd.DataFrame(), run={},
+                   absent=("per_frame.parquet", "run.json"))  # fmt: skip
+    with pytest.raises(CompareError, match="^bare has no run.json and no per_frame.parquet"):
+        compare_results(old, bare)
 
 
 def test_compare_by_category_gives_each_category_its_own_paired_difference() -> None:
