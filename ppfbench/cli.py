@@ -252,9 +252,14 @@ def _settings(text: str) -> dict:
     return chosen
 
 
+def _items(text: str | None) -> tuple[str, ...]:
+    """A comma-separated list as a tuple, blanks dropped, repeats kept."""
+    return tuple(i.strip() for i in (text or "").split(",") if i.strip())
+
+
 def _names(text: str | None) -> tuple[str, ...]:
     """A comma-separated list as a tuple, blanks and repeats dropped (first order kept)."""
-    return tuple(dict.fromkeys(i.strip() for i in (text or "").split(",") if i.strip()))
+    return tuple(dict.fromkeys(_items(text)))
 
 
 def _run_generation(
@@ -906,7 +911,7 @@ def score(
 
     try:
         score_predictions(_absolute(data), predictions, out, split, frame_stride, overwrite)
-    except EvaluationError as exc:
+    except (EvaluationError, ValueError) as exc:  # ValueError: a results file of out unreadable
         fail(str(exc))
     typer.echo(f"wrote {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
 
@@ -923,7 +928,9 @@ def leaderboard(
     from leaderboards.build import write_leaderboards
 
     try:
-        written = write_leaderboards(list(results), out)
+        written = write_leaderboards(
+            list(results), out, note=lambda text: typer.echo(f"note: {text}", err=True)
+        )
     except (ValueError, FileNotFoundError) as exc:
         fail(str(exc))
     for path in written:
@@ -957,8 +964,8 @@ def compare(
 
     try:
         table = compare_results(
-            [read_results(f) for f in _names(before)],
-            [read_results(f) for f in _names(after)],
+            [read_results(f) for f in _items(before)],  # a folder given twice is refused
+            [read_results(f) for f in _items(after)],
             _names(methods),
             by_category,
         )
