@@ -176,7 +176,10 @@ def score_predictions(
     except StoreError as exc:
         raise EvaluationError(str(exc)) from None
     pred_dir = Path(predictions)
-    methods = sorted(p.name for p in pred_dir.iterdir() if p.is_dir()) if pred_dir.is_dir() else []
+    if not pred_dir.is_dir():
+        what = "is not a folder" if pred_dir.exists() else "does not exist"
+        raise EvaluationError(f"the predictions folder {predictions} {what}")
+    methods = sorted(p.name for p in pred_dir.iterdir() if p.is_dir())
     if not methods:
         raise EvaluationError(f"{predictions} holds no method folder (METHOD/VIDEO.npz)")
     cfg = EvalConfig(

@@ -108,6 +108,10 @@ def test_score_checks_the_request_before_writing_and_fails_an_unreadable_predict
         assert res.exit_code == 2 and said in res.output, res.output
         assert res.output.count("\n") == 1 and "Traceback" not in res.output
         assert not out.exists() and not list(tmp_path.glob("scored*"))
+    missing = ["score", "--data", str(tiny_store), "--predictions", str(tmp_path / "none")]
+    res = runner.invoke(app, [*missing, "--out", str(out)])
+    assert res.exit_code == 2 and "the predictions folder" in res.output, res.output
+    assert "does not exist" in res.output and not out.exists()
 
     cut, text = root.attrs["videos"][:2]
     held = tmp_path / "pred" / "held"
