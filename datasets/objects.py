@@ -50,5 +50,6 @@ def resolve_urdf(urdf: str) -> str:
     else:
         path = Path(urdf)
     if not path.is_file():
-        raise ValueError(f"the URDF {path} does not exist")
+        what = "is a folder, not a URDF file" if path.is_dir() else "does not exist"
+        raise ValueError(f"the URDF {path} {what}")
     return str(path.resolve())

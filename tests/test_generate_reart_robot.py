@@ -108,6 +108,8 @@ def test_bad_requests_for_the_new_datasets(tmp_path):
             profile_config("quick", "robotarm_videos", urdf=str(tmp_path / "no.urdf")),
             tmp_path / "y",
         )
+    with pytest.raises(GenerationError, match="is a folder, not a URDF file"):
+        generate(profile_config("quick", "robotarm_videos", urdf=str(tmp_path)), tmp_path / "y")
     runner = CliRunner()
     result = runner.invoke(
         app,
