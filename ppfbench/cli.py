@@ -7,6 +7,7 @@ and exit status 2; nothing is written before the request has been checked.
 from __future__ import annotations
 
 import json
+import math
 import re
 import signal
 import sys
@@ -706,6 +707,13 @@ def train(
     device: Annotated[str, typer.Option(help="cpu, or cuda where a GPU is present.")] = "cpu",
     seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
+    loss_weights: Annotated[
+        str | None,
+        typer.Option(
+            help="Four comma-separated weights of the translation, orientation, scale and mask "
+            "losses (default: the paper's 0.3,0.3,0.2,0.2)."
+        ),
+    ] = None,
 ) -> None:
     """Train PPF-Tracker's network for one category on a store's train split.
 
@@ -726,6 +734,14 @@ def train(
         fail(f"unknown --source {source!r}; known: stream, store")
     if device not in ("cpu", "cuda"):
         fail(f"unknown --device {device!r}; known: cpu, cuda")
+    weights = TrainConfig.loss_weights
+    if loss_weights is not None:
+        try:
+            weights = tuple(float(w) for w in loss_weights.split(","))
+        except ValueError:
+            weights = ()
+        if len(weights) != 4 or not all(math.isfinite(w) and w >= 0 for w in weights):
+            fail(f"--loss-weights takes four numbers of at least 0, not {loss_weights!r}")
     try:
         store = open_store(data)
     except StoreError as exc:
@@ -741,6 +757,7 @@ def train(
         fresh_per_step=min(fresh_per_step, TrainConfig.batch),
         validate_every=validate_every,
         device=device,
+        loss_weights=weights,
     )
     progress = _train_progress(f"train {category}")
     try:
