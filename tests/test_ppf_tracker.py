@@ -119,6 +119,17 @@ def test_train_command_writes_checkpoint_and_manifest(tiny_store, tmp_path) -> N
     assert load_checkpoint(out).record["steps"] == 5
     bad = CliRunner().invoke(app, ["train", "--data", str(tiny_store), "--category", "toaster"])
     assert bad.exit_code == 2 and "no videos of 'toaster'" in bad.output
+    # --loss-weights reaches the loss: with the mask's weight alone, the loss is the mask's term
+    mask_only = tmp_path / "mask" / "pm_videos" / "laptop.pt"
+    args[-1] = str(mask_only)
+    result = CliRunner().invoke(
+        app, [*args, "--steps", "1", "--source", "store", "--loss-weights", "0,0,0,1"]
+    )
+    assert result.exit_code == 0, result.output
+    first = load_checkpoint(mask_only).record["loss_history"][0]
+    assert first["loss"] == pytest.approx(first["mask"]) and first["orient"] > 0
+    bad = CliRunner().invoke(app, [*args, "--loss-weights", "1,2"])
+    assert bad.exit_code == 2 and "--loss-weights takes four numbers" in bad.output
 
 
 def test_validate_checkpoint_refuses_another_category_s_network(tiny_store, checkpoints):
