@@ -81,9 +81,12 @@ def exclusive(where: str | os.PathLike | Location, what: str = "run") -> Iterato
             break
         try:
             owner = json.loads(lock.read_text())
-        except (OSError, json.JSONDecodeError):
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
             owner = {}
-        if owner.get("host") == socket.gethostname() and not _alive(int(owner.get("pid", -1))):
+        owner = owner if isinstance(owner, dict) else {}  # a lock file someone else wrote
+        pid = owner.get("pid")
+        known = isinstance(pid, int) and not isinstance(pid, bool) and pid > 0
+        if known and owner.get("host") == socket.gethostname() and not _alive(pid):
             lock.remove()  # stale: its driver died
             continue
         raise LockedError(

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import uuid
+from pathlib import Path
 
 import fsspec
 import pandas as pd
@@ -115,3 +116,16 @@ def test_overlap_says_how_two_folders_nest(tmp_path):
     (tmp_path / "link").symlink_to(tmp_path / "a")
     assert overlap(Location.of(tmp_path / "link"), a) == "is"
     assert overlap(Location.of("memory://x/a"), a) is None  # another filesystem
+
+
+@pytest.mark.parametrize(
+    "text", ['{"host": "h", "pid": "abc"}', '{"pid": null}', "[1]", "\xff\xfe not text"]
+)
+def test_a_lock_file_of_another_shape_is_a_refusal_not_a_crash(tmp_path, text):
+    from infra.lock import LockedError, exclusive
+
+    out = tmp_path / "s.zarr"
+    Path(lock_path(out).path).write_bytes(text.encode("latin-1"))
+    with pytest.raises(LockedError, match=r"s.zarr is locked .* remove .*s.zarr.lock"):
+        with exclusive(out, "generation"):
+            pass
