@@ -170,6 +170,8 @@ def check_request(cfg: GeneratorConfig, out: str | os.PathLike | Location) -> No
     """
     if not cfg.categories:
         raise GenerationError("no category to generate")
+    if cfg.seed < 0:  # numpy's generators take no negative seed
+        raise GenerationError(f"--seed must be at least 0, not {cfg.seed}")
     if (cfg.train_ids or cfg.test_ids) and cfg.urdf is not None:
         raise GenerationError("--train-ids and --test-ids do not go with --urdf")
     if cfg.urdf is not None:

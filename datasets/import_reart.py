@@ -156,6 +156,8 @@ def import_reart(
     root, out = Path(root), Path(out)
     if isinstance(n_points, bool) or not isinstance(n_points, int) or n_points < 1:
         fail(f"n_points must be a positive integer, not {n_points!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        fail(f"seed must be a whole number of at least 0, not {seed!r}")
     if not 0.0 <= test_fraction <= 1.0:
         fail(f"test_fraction must lie in [0, 1], not {test_fraction!r}")
     if not root.is_dir():

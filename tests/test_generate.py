@@ -129,6 +129,8 @@ def test_overwrite_replaces_only_a_store(tmp_path):
 def test_bad_requests_write_nothing(tmp_path):
     with pytest.raises(GenerationError, match="unknown category 'toaster'; known: laptop"):
         generate(_small_cfg(categories=("toaster",)), tmp_path / "x.zarr")
+    with pytest.raises(GenerationError, match="--seed must be at least 0, not -1"):
+        generate(_small_cfg(seed=-1), tmp_path / "x.zarr")
     with pytest.raises(GenerationError, match="is not a directory"):
         generate(_small_cfg(), tmp_path / "missing" / "x.zarr")
     with pytest.raises(GenerationError, match="has no mobility.urdf"):

@@ -378,6 +378,12 @@ def test_bad_input_is_refused_and_nothing_is_written(reart_root, tmp_path, case,
     assert not out.exists() and not list(tmp_path.glob(".out.zarr*"))
 
 
+def test_a_negative_seed_is_refused_before_anything_is_written(reart_root, tmp_path):
+    with pytest.raises(ReartImportError, match="seed must be a whole number of at least 0"):
+        import_reart(reart_root, tmp_path / "out.zarr", n_points=64, seed=-1)
+    assert [p.name for p in tmp_path.iterdir()] == ["reart"]  # the input alone
+
+
 def test_overwrite_never_replaces_the_input_or_other_files(reart_root, tmp_path):
     before = sorted(p.relative_to(reart_root) for p in reart_root.rglob("*"))
     with pytest.raises(ReartImportError, match="is the input"):
