@@ -332,7 +332,7 @@ def generate(
 
 def _generate_locked(cfg, out: Location, overwrite, executor, progress, render_threads) -> dict:
     splits, jobs = plan_jobs(cfg, out, render_threads)
-    problem = output_problem(out, {}, overwrite, "ppfbench store", is_ppfbench_store)
+    problem = output_problem(out, (), overwrite, "ppfbench store", is_ppfbench_store)
     if problem:
         raise GenerationError(problem)
     if out.exists() and overwrite:

@@ -164,7 +164,7 @@ def import_reart(
         fail(f"{root} is not a directory")
     problem = output_problem(
         Location.of(out),
-        {"the input": Location.of(root)},
+        [("the input", Location.of(root))],
         overwrite,
         "ppfbench store",
         is_ppfbench_store,

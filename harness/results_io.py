@@ -10,13 +10,14 @@ import json
 import os
 import zipfile
 import zlib
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from pyarrow import ArrowException
 
-from infra.storage import Location
+from infra.storage import Location, output_problem
 
 Where = str | os.PathLike | Location
 
@@ -47,6 +48,30 @@ def out_folder_problem(where: Where, make_parents: bool = False) -> str | None:
     if above is not None and not above.is_dir():
         return f"cannot write {loc}: {above} is not a directory"
     return None
+
+
+def is_results_folder(where: Where) -> bool:
+    """Whether ``where`` is a results folder (it holds the ``config.json`` of its run)."""
+    return (Location.of(where) / "config.json").is_file()
+
+
+def report_folder_problem(where: Where, results: Sequence[Where]) -> str | None:
+    """Why tables, plots or recordings of ``results`` (results folders) cannot be written into
+    ``where`` (one sentence), or ``None``: as :func:`out_folder_problem` with its parents made,
+    and never one of the results folders, nor in a store or any results folder."""
+    from datasets.store import is_ppfbench_store
+
+    problem = out_folder_problem(where, make_parents=True)
+    if problem:
+        return problem
+    return output_problem(
+        Location.of(where),
+        [("the results folder", Location.of(r)) for r in results],
+        overwrite=False,
+        kind="folder",
+        is_kind=lambda _: True,
+        never_in={"ppfbench store": is_ppfbench_store, "results folder": is_results_folder},
+    )
 
 
 def method_slug(method: str) -> str:

@@ -23,6 +23,7 @@ from datasets.store import Store, StoreError, open_store
 from datasets.video_meta import VideoMeta
 from harness.episode import run_episode
 from harness.results_io import (
+    is_results_folder,
     method_slug,
     out_folder_problem,
     read_json,
@@ -265,11 +266,6 @@ def _same_configuration(recorded: dict, cfg: EvalConfig) -> bool:
         return False
 
 
-def is_results_folder(where: Location) -> bool:
-    """Whether ``where`` is a results folder (it holds the ``config.json`` of its run)."""
-    return (where / "config.json").is_file()
-
-
 def prepare_out(
     out: Location,
     cfg: EvalConfig,
@@ -287,7 +283,7 @@ def prepare_out(
             that overlaps an input (nothing is removed or written then).
     """
     reads = {"the store": Location.of(cfg.store), **(inputs or {})}
-    problem = output_problem(out, reads, overwrite, "results folder", is_results_folder)
+    problem = output_problem(out, reads.items(), overwrite, "results folder", is_results_folder)
     if problem:
         raise EvaluationError(problem)
     config_file = out / "config.json"

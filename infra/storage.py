@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,27 +167,35 @@ def overlap(a: Location, b: Location) -> str | None:
 
 def output_problem(
     out: Location,
-    inputs: Mapping[str, Location],
+    inputs: Iterable[tuple[str, Location]],
     overwrite: bool,
     kind: str,
     is_kind: Callable[[Location], bool],
+    never_in: Mapping[str, Callable[[Location], bool]] | None = None,
 ) -> str | None:
     """Why ``out`` may not be written, or None: one sentence for the user.
 
     Args:
         out: the folder a command is about to write (and, with ``overwrite``, remove first).
-        inputs: what the command reads, by name ("the store", "the predictions folder"): an
-            output that is one of them, holds one or lies inside one is refused, with or without
-            ``overwrite``.
+        inputs: what the command reads, each with its name ("the store", "the predictions
+            folder"): an output that is one of them, holds one or lies inside one is refused,
+            with or without ``overwrite``.
         overwrite: whether ``out`` would be removed first: then only an empty folder or a
             folder that ``is_kind`` recognises (a results folder, a store) may be there, so
             that a mistyped ``--out`` cannot delete someone's other files.
         kind: what ``is_kind`` recognises, for the sentence ("results folder", "ppfbench store").
+        never_in: kinds of folder (name -> recogniser) that ``out`` may neither be nor lie
+            inside (a leaderboard's files written into a store or a results folder).
     """
-    for name, where in inputs.items():
+    for name, where in inputs:
         how = overlap(out, where)
         if how is not None:
             return f"the output {out} {how} {name} {where}; choose another output folder"
+    for name, recognise in (never_in or {}).items():
+        for above in (out, *_ancestors(out)):
+            if above.is_dir() and recognise(above):
+                how = "is" if above == out else "lies inside"
+                return f"the output {out} {how} the {name} {above}; choose another output folder"
     if out.is_file():
         return f"{out} is a file, not a folder; choose another output folder"
     if overwrite and out.is_dir() and out.children() and not is_kind(out):
@@ -196,3 +204,12 @@ def output_problem(
             "or choose another output folder"
         )
     return None
+
+
+def _ancestors(loc: Location) -> list[Location]:
+    """The folders above ``loc``, nearest first."""
+    out, here = [], loc
+    while here.parent.path != here.path:
+        here = here.parent
+        out.append(here)
+    return out

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from harness.results_io import out_folder_problem, read_csv, read_json, read_parquet
+from harness.results_io import read_csv, read_json, read_parquet, report_folder_problem
 from infra.storage import Location
 from leaderboards.assembly import LeaderboardTable
 from leaderboards.means import means_markdown
@@ -286,7 +286,7 @@ def write_leaderboards(
     if not results_dirs:
         raise ValueError("no results folder was given.")
     out = Path(out)
-    problem = out_folder_problem(out, make_parents=True)
+    problem = report_folder_problem(out, results_dirs)
     if problem:
         raise ValueError(problem)
     read = [read_results(d) for d in results_dirs]

@@ -35,7 +35,13 @@ from scipy.spatial.transform import Rotation
 
 from datasets.store import Store, StoreError, open_store
 from geometry.joints import part_joint_groups
-from harness.results_io import method_slug, out_folder_problem, read_json, read_npz, read_parquet
+from harness.results_io import (
+    method_slug,
+    read_json,
+    read_npz,
+    read_parquet,
+    report_folder_problem,
+)
 from infra.storage import Location
 from leaderboards.worst_videos import inspected_methods, select_worst, worst_of_each
 
@@ -165,7 +171,7 @@ def record_video(results: Path, method: str, video: str, out: Path) -> Path:
     """
     results, out = Location.of(results), Path(out)
     _check_results(results)
-    problem = out_folder_problem(out, make_parents=True)
+    problem = report_folder_problem(out, [results])
     if problem:
         raise ValueError(problem)
     npz_path = results / "videos" / method_slug(method) / f"{video}.npz"

@@ -1113,12 +1113,32 @@ def _on_interrupt(signum, frame) -> None:
     raise _Interrupted
 
 
+PATH_OPTIONS = ("--out", "--data", "--predictions", "--root", "--checkpoints", "--urdf")
+"""Options that name a file or folder: an empty value would read as the working directory."""
+
+
+def _empty_path_option(argv: list[str]) -> str | None:
+    """The first of :data:`PATH_OPTIONS` given an empty value in ``argv``, or None."""
+    for i, arg in enumerate(argv):
+        name, eq, value = arg.partition("=")
+        if name in PATH_OPTIONS:
+            given = value if eq else (argv[i + 1] if i + 1 < len(argv) else None)
+            if given is not None and not given.strip():
+                return name
+    return None
+
+
 def main() -> None:
     """Console entry point; Ctrl-C ends a command with one line (the workers ignore it and end
     with the driver)."""
+    from infra.storage import LocationError
+
+    empty = _empty_path_option(sys.argv[1:])
+    if empty:
+        typer.echo(f"error: {empty} is empty; give a path", err=True)
+        sys.exit(2)
     keep_freed_memory()  # the serial runs of this process reuse their image-sized temporaries
     signal.signal(signal.SIGINT, _on_interrupt)
-    from infra.storage import LocationError
 
     try:
         app()

@@ -91,6 +91,19 @@ def test_a_url_no_filesystem_can_open_is_one_line():
     assert proc.stderr.strip().count("\n") == 0 and f"cannot open {url}" in proc.stderr
 
 
+def test_an_empty_path_option_is_one_line_not_the_working_directory(tmp_path):
+    for args in (["leaderboard", str(tmp_path), "--out", ""], ["validate", "x", "--data="]):
+        proc = subprocess.run(
+            [sys.executable, "-m", "ppfbench.cli", *args],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=tmp_path,
+        )
+        assert proc.returncode == 2 and "is empty; give a path" in proc.stderr, proc.stderr
+    assert not list(tmp_path.iterdir())
+
+
 def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store, tmp_path):
     import shutil
 

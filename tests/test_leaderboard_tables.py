@@ -324,6 +324,25 @@ def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, t
     assert taken.read_text() == "mine"
 
 
+def test_tables_are_never_written_into_a_results_folder_or_a_store(results_dir, tmp_path):
+    store, other = tmp_path / "s.zarr", tmp_path / "other"
+    store.mkdir()
+    (store / "zarr.json").write_text(json.dumps({"attributes": {"ppfbench_schema": 2}}))
+    other.mkdir()
+    (other / "config.json").write_text("{}")  # another run's results folder
+    for out, said in [
+        (results_dir, "is the results folder"),
+        (results_dir / "lb", "lies inside the results folder"),
+        (tmp_path, "holds the results folder"),
+        (store / "lb", "lies inside the ppfbench store"),
+        (other, "is the results folder"),
+    ]:
+        with pytest.raises(ValueError, match=f"the output {re.escape(str(out))} {said}"):
+            write_leaderboards([results_dir], out)
+    assert not (results_dir / "lb").exists() and not (store / "lb").exists()
+    assert sorted(p.name for p in other.iterdir()) == ["config.json"]
+
+
 def test_a_folder_without_per_frame_rows_gets_its_table_rows_and_a_note(results_dir, tmp_path):
     """A summary-only folder is read on purpose (its table rows, no plots or intervals), but
     not in silence."""

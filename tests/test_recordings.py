@@ -163,6 +163,17 @@ def test_inspect_refuses_unknown_video_method_and_folder(results, tmp_path):
     assert not list(tmp_path.glob("*.rrd"))
 
 
+def test_recordings_are_never_written_into_the_store_or_a_results_folder(results):
+    store = results.parent / "store.zarr"
+    for out, said in [
+        (store / "videos", "lies inside the ppfbench store"),
+        (results / "rrd", "lies inside the results folder"),
+    ]:
+        with pytest.raises(ValueError, match=f"the output {out} {said}"):
+            inspect(results, out, video=VIDEO, method="static")
+        assert not list(out.glob("*.rrd")) and not (results / "rrd").exists()
+
+
 def test_verify_recording_raises_on_a_broken_file(tmp_path):
     broken = tmp_path / "broken.rrd"
     broken.write_bytes(b"not an rrd file at all" * 10)
