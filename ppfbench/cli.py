@@ -211,8 +211,8 @@ def generate_pm_videos(
 ) -> None:
     """Generate PM-Videos: synthetic depth videos of PartNet-Mobility-style objects."""
     overrides: dict = {"seed": seed, "renderer": renderer}
-    if categories:
-        overrides["categories"] = _names(categories)
+    if categories is not None:
+        overrides["categories"] = _categories(categories)
     if partnet_root is None and (category is not None or ids is not None):
         fail("--category and --ids choose --partnet-root models; give --partnet-root too")
     if partnet_root is not None:
@@ -261,6 +261,15 @@ def _items(text: str | None) -> tuple[str, ...]:
 def _names(text: str | None) -> tuple[str, ...]:
     """A comma-separated list as a tuple, blanks and repeats dropped (first order kept)."""
     return tuple(dict.fromkeys(_items(text)))
+
+
+def _categories(text: str | None) -> tuple[str, ...]:
+    """``--categories``: :func:`_names`, where a list given empty (``""``, ``","``) is one
+    sentence and exit 2 instead of every category."""
+    names = _names(text)
+    if text is not None and not names:
+        fail(f"--categories {text!r} names no category")
+    return names
 
 
 def _run_generation(
@@ -332,8 +341,8 @@ def generate_reart_videos(
     Five families of small everyday objects at real scale on a table with clutter, seen by a
     hand-held camera through a consumer depth camera's noise model."""
     overrides: dict = {"seed": seed, "train_ids": _names(train_ids), "test_ids": _names(test_ids)}
-    if categories:
-        overrides["categories"] = _names(categories)
+    if categories is not None:
+        overrides["categories"] = _categories(categories)
     _run_generation(
         "reart_videos", profile, out, overrides, workers, executor_kind, address, overwrite
     )
@@ -625,7 +634,7 @@ def evaluate(
         frame_stride=frame_stride,
         method_options=options,
         external=external,
-        categories=_names(categories),
+        categories=_categories(categories),
     )
     executor = None
     if sandbox == "auto":

@@ -62,6 +62,11 @@ def test_generate_refuses_unknown_category_and_bad_paths(tmp_path):
         ],
     )
     assert result.exit_code == 2 and "has no mobility.urdf" in result.output
+    for empty in ("", " , "):
+        result = runner.invoke(
+            app, ["generate", "pm-videos", "--out", str(out), "--categories", empty]
+        )
+        assert result.exit_code == 2 and "names no category" in result.output
     for wrong in (["--category", "laptop"], ["--ids", "42"]):  # a --partnet-root option alone
         result = runner.invoke(app, ["generate", "pm-videos", "--out", str(out), *wrong])
         assert result.exit_code == 2 and "give --partnet-root too" in result.output
@@ -125,6 +130,8 @@ def test_evaluate_one_category_with_that_category_s_checkpoint_alone(tiny_store,
     assert set(pd.read_parquet(out / "per_frame.parquet")["category"]) == {"laptop"}
     result = runner.invoke(app, [*base, "--out", str(out), "--categories", "chair"])
     assert result.exit_code == 2 and "has no chair videos" in result.output
+    result = runner.invoke(app, [*base, "--out", str(tmp_path / "none"), "--categories", ","])
+    assert result.exit_code == 2 and "names no category" in result.output
 
 
 def test_an_out_that_is_a_file_is_refused_by_every_command_that_writes_a_folder(
