@@ -285,6 +285,10 @@ def write_leaderboards(
     """
     if not results_dirs:
         raise ValueError("no results folder was given.")
+    named = [str(Location.of(d)) for d in results_dirs]
+    twice = sorted({d for d in named if named.count(d) > 1})
+    if twice:
+        raise ValueError(f"{', '.join(twice)} is given twice.")
     out = Path(out)
     problem = report_folder_problem(out, results_dirs)
     if problem:

@@ -324,6 +324,12 @@ def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, t
     assert taken.read_text() == "mine"
 
 
+def test_a_folder_given_twice_is_refused(results_dir, tmp_path):
+    with pytest.raises(ValueError, match="is given twice"):
+        write_leaderboards([results_dir, results_dir], tmp_path / "lb")
+    assert not (tmp_path / "lb").exists()
+
+
 def test_tables_are_never_written_into_a_results_folder_or_a_store(results_dir, tmp_path):
     store, other = tmp_path / "s.zarr", tmp_path / "other"
     store.mkdir()
