@@ -179,7 +179,14 @@ def score_predictions(
     if not pred_dir.is_dir():
         what = "is not a folder" if pred_dir.exists() else "does not exist"
         raise EvaluationError(f"the predictions folder {predictions} {what}")
-    methods = sorted(p.name for p in pred_dir.iterdir() if p.is_dir())
+    # a hidden folder (.git, .ipynb_checkpoints) is no method's
+    methods = sorted(p.name for p in pred_dir.iterdir() if p.is_dir() and p.name[0] != ".")
+    commas = [m for m in methods if "," in m]
+    if commas:
+        raise EvaluationError(
+            f"{pred_dir / commas[0]}: a method folder's name may hold no comma (method lists "
+            "are split at commas)"
+        )
     if not methods:
         raise EvaluationError(f"{predictions} holds no method folder (METHOD/VIDEO.npz)")
     cfg = EvalConfig(

@@ -108,6 +108,11 @@ def test_score_checks_the_request_before_writing_and_fails_an_unreadable_predict
         assert res.exit_code == 2 and said in res.output, res.output
         assert res.output.count("\n") == 1 and "Traceback" not in res.output
         assert not out.exists() and not list(tmp_path.glob("scored*"))
+    (tmp_path / "pred" / ".hidden").mkdir()  # not a method: skipped
+    (tmp_path / "pred" / "a,b").mkdir()
+    res = runner.invoke(app, [*base, "--out", str(out)])
+    assert res.exit_code == 2 and "a,b: a method folder's name may hold no comma" in res.output
+    (tmp_path / "pred" / "a,b").rmdir()
     missing = ["score", "--data", str(tiny_store), "--predictions", str(tmp_path / "none")]
     res = runner.invoke(app, [*missing, "--out", str(out)])
     assert res.exit_code == 2 and "the predictions folder" in res.output, res.output
