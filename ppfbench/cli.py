@@ -939,7 +939,23 @@ def score(
         score_predictions(_absolute(data), predictions, out, split, frame_stride, overwrite)
     except (EvaluationError, ValueError) as exc:  # ValueError: a results file of out unreadable
         fail(str(exc))
+    _note_methods_that_failed_everywhere(out)
     typer.echo(f"wrote {out} (per_frame.parquet, summary.csv, failures.csv, run.json)")
+
+
+def _note_methods_that_failed_everywhere(out: str) -> None:
+    """A note on stderr for each method of the results folder ``out`` whose every video failed
+    (a summary of such a run holds only the failure rule's numbers), with its first reason."""
+    from harness.results_io import read_csv
+    from infra.storage import Location
+
+    folder = Location.of(out)
+    summary, failures = read_csv(folder / "summary.csv"), read_csv(folder / "failures.csv")
+    for method, rows in summary.groupby("method", sort=True):
+        if (rows["n_failed"] >= rows["n_videos"]).all():
+            reasons = failures.loc[failures["method"] == method, "reason"]
+            first = f" (the first: {reasons.iloc[0]})" if len(reasons) else ""
+            typer.echo(f"note: every video of {method} failed{first}", err=True)
 
 
 @app.command()

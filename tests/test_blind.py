@@ -108,6 +108,9 @@ def test_score_checks_the_request_before_writing_and_fails_an_unreadable_predict
         assert res.exit_code == 2 and said in res.output, res.output
         assert res.output.count("\n") == 1 and "Traceback" not in res.output
         assert not out.exists() and not list(tmp_path.glob("scored*"))
+    strided = runner.invoke(app, [*base, "--out", str(tmp_path / "st2"), "--frame-stride", "2"])
+    assert strided.exit_code == 0, strided.output  # predictions of every frame, scored at 2:
+    assert "note: every video of held failed (the first: " in strided.output  # all fail, said
     (tmp_path / "pred" / ".hidden").mkdir()  # not a method: skipped
     (tmp_path / "pred" / "a,b").mkdir()
     res = runner.invoke(app, [*base, "--out", str(out)])
