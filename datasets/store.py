@@ -43,6 +43,7 @@ from datasets.checksums import (
     video_checksums,
 )
 from datasets.video_meta import VideoMeta
+from infra.lock import lock_path
 from infra.storage import Location
 
 SCHEMA_VERSION = 2
@@ -409,9 +410,15 @@ def open_store(
             raise StoreError(f"{path} lacks the root attribute {key!r}")
     if require_complete and not attrs.get("complete"):
         done = len(completed_videos(loc))
+        lock = lock_path(loc)
+        advice = (
+            f"a ppfbench run holds {lock}: wait for it to finish"
+            if lock.exists()
+            else "run the same generate command again to finish it"
+        )
         raise StoreError(
             f"{path} is incomplete ({done} of {len(attrs['videos_planned'])} videos written); "
-            "run the same generate command again to finish it"
+            f"{advice}"
         )
     try:
         for vid in attrs["videos_planned"] if check_videos else []:

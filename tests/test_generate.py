@@ -99,8 +99,13 @@ def test_an_interrupted_run_resumes_with_only_the_missing_video(tmp_path):
     shutil.move(out / "videos" / victim, out / "partial" / victim)
     (out / "partial" / victim / "obs" / "points" / "zarr.json").unlink()
     zarr.open_group(str(out), mode="r+").attrs["complete"] = False
-    with pytest.raises(StoreError, match="incomplete"):
+    with pytest.raises(StoreError, match="incomplete .* run the same generate command again"):
         open_store(out)
+    lock = tmp_path / "s.zarr.lock"  # while a generation holds the store, it is said
+    lock.write_text("{}")
+    with pytest.raises(StoreError, match=f"incomplete .* a ppfbench run holds {lock}: wait"):
+        open_store(out)
+    lock.unlink()
     result = generate(cfg, out)
     assert result == {"planned": 2, "written": 1, "skipped": 1}
     assert _tree_digest(out) == reference
