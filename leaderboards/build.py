@@ -295,6 +295,13 @@ def write_leaderboards(
         raise ValueError(problem)
     read = [read_results(d) for d in results_dirs]
     for r in read:
+        split = (r.run.get("config") or {}).get("split", "test")
+        if split != "test":
+            raise ValueError(
+                f"{r.folder} holds {split}-split results, and the leaderboards set test-split "
+                "results beside the paper's (ppfbench compare compares any two runs)."
+            )
+    for r in read:
         if note is not None and "per_frame.parquet" in r.absent:
             note(f"{r.folder} has no per_frame.parquet: its methods get no plots or intervals")
     summary, per_frame, runs = combine(read)

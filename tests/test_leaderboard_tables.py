@@ -324,6 +324,15 @@ def test_an_out_that_is_a_file_is_refused_before_anything_is_read(results_dir, t
     assert taken.read_text() == "mine"
 
 
+def test_results_of_another_split_than_test_are_refused(results_dir, tmp_path):
+    run = json.loads((results_dir / "run.json").read_text())
+    run["config"]["split"] = "train"
+    (results_dir / "run.json").write_text(json.dumps(run))
+    with pytest.raises(ValueError, match="holds train-split results"):
+        write_leaderboards([results_dir], tmp_path / "lb")
+    assert not (tmp_path / "lb").exists()
+
+
 def test_a_folder_given_twice_is_refused(results_dir, tmp_path):
     with pytest.raises(ValueError, match="is given twice"):
         write_leaderboards([results_dir, results_dir], tmp_path / "lb")
