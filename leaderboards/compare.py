@@ -13,11 +13,13 @@ pair.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Sequence
 
 import pandas as pd
 
+from harness.runner import EvalConfig
 from leaderboards.build import Results
 from leaderboards.formatting import format_difference, format_number
 from leaderboards.uncertainty import DRAWS, mean_intervals
@@ -31,14 +33,22 @@ COMPARE_COLUMNS = [
 is ``all`` unless the rows are per category."""
 
 
+_CHOOSING = ("split", "frame_stride", "categories")
+
+
 class CompareError(ValueError):
     """Two results folders that cannot be compared (one sentence for the user)."""
 
 
-PAIRED = {"split": "test", "frame_stride": 1, "categories": []}
+PAIRED = {
+    name: list(value) if isinstance(value, tuple) else value
+    for name, value in (
+        (f.name, f.default) for f in dataclasses.fields(EvalConfig) if f.name in _CHOOSING
+    )
+}
 """The settings of run.json's ``config`` that choose the videos and frames scored, with the
-default of each (``harness.runner.EvalConfig``'s) for a record written before it existed: two
-folders compared must agree on all of them."""
+default of each (:class:`harness.runner.EvalConfig`'s) for a record written before it existed:
+two folders compared must agree on all of them."""
 
 
 def _store_key(run: dict) -> str:
