@@ -197,7 +197,7 @@ def output_problem(
                 how = "is" if above == out else "lies inside"
                 return f"the output {out} {how} the {name} {above}; choose another output folder"
     if out.is_file():
-        return f"{out} is a file, not a folder; choose another output folder"
+        return f"{out} exists and is not a directory"  # as harness.results_io.out_folder_problem
     if overwrite and out.is_dir() and out.children() and not is_kind(out):
         return (
             f"{out} is not a {kind}, and --overwrite replaces only a {kind}: remove it yourself "

@@ -149,7 +149,7 @@ def test_bad_requests_write_nothing(tmp_path):
             tmp_path / "y.zarr",
         )
     (tmp_path / "file").write_text("x")
-    with pytest.raises(GenerationError, match="is a file, not a folder"):
+    with pytest.raises(GenerationError, match="exists and is not a directory"):
         generate(_small_cfg(), tmp_path / "file")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
