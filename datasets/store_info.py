@@ -45,9 +45,15 @@ def summarise(store: Store) -> str:
     attrs = store.attrs
     done = completed_videos(store.path)
     planned = store.video_ids
+    config = attrs["config"]
+    made = (
+        f"imported by {config['importer']}"
+        if "importer" in config
+        else f"profile {config.get('profile')}"
+    )
     lines = [
         f"store     {store.path}",
-        f"dataset   {attrs['dataset']} (profile {attrs['config'].get('profile')}, "
+        f"dataset   {attrs['dataset']} ({made}, "
         f"seed {attrs['seed']}, "
         f"schema {attrs['ppfbench_schema']}, ppfbench {attrs['package_version']})",
         f"state     {state_line(store, done)}",

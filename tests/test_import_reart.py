@@ -421,3 +421,5 @@ def test_the_command_reports_videos_frames_and_joint_checks_in_words(reart_root,
     lines = result.output.strip().splitlines()
     assert lines[0].startswith(f"{out}: 2 videos, ") and "{" not in result.output
     assert all(" joint " in line for line in lines[1:]) and len(lines) > 1
+    info = CliRunner().invoke(app, ["info", str(out)])
+    assert info.exit_code == 0 and "(imported by reart, seed 0," in info.output, info.output
