@@ -27,6 +27,7 @@ from harness.results_io import (
     method_slug,
     out_folder_problem,
     read_json,
+    read_npz,
     read_parquet,
     write_csv,
     write_json,
@@ -317,8 +318,14 @@ def results_beside(out: Location) -> tuple[str, ...]:
 
 
 def _finished(out: Location, job: EvalJob) -> bool:
-    path = _video_paths(out, job.method, job.video_id)["json"]
-    return path.is_file()
+    """Whether a job's files are all there (its ``.json`` is written last); a damaged
+    prediction file is refused by name (``ResultsFileError``), as a damaged ``.json`` or
+    ``.parquet`` is when the run is finalised."""
+    paths = _video_paths(out, job.method, job.video_id)
+    if not (paths["json"].is_file() and paths["npz"].is_file()):
+        return False
+    read_npz(paths["npz"])
+    return True
 
 
 def evaluate(

@@ -229,6 +229,7 @@ def test_a_resume_names_the_results_file_it_cannot_read(tiny_store, tmp_path):
     for path, kind in (
         (out / "videos" / "static" / f"{vid}.json", "JSON"),
         (out / "videos" / "static" / f"{vid}.parquet", "parquet"),
+        (out / "videos" / "static" / f"{vid}.npz", "npz"),
         (out / "config.json", "JSON"),
     ):
         whole = path.read_bytes()
